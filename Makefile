@@ -1,0 +1,57 @@
+# lg_ros: set-up, interface build, install, tests and the main job.
+# `make run` and `make test` each do the whole set-up on a fresh clone.
+
+PYTHON ?= python3
+VENV   := $(abspath .venv)
+BIN    := $(VENV)/bin
+BUILD  := $(abspath build)
+
+# The ROS 2 wheels live in the venv: ament_index and cmake find packages there.
+export AMENT_PREFIX_PATH := $(VENV)
+export CMAKE_PREFIX_PATH := $(VENV)
+export PATH := $(BIN):$(PATH)
+
+MSG_SOURCES := $(shell find msg_defs -type f 2>/dev/null)
+
+.PHONY: all venv interfaces install run test bench clean
+
+all: install
+
+$(VENV)/.deps-stamp: requirements.txt
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	touch $@
+
+venv: $(VENV)/.deps-stamp
+
+# lg_interfaces: an ament_cmake package built from the wheels' rosidl generators.
+$(VENV)/.interfaces-stamp: $(VENV)/.deps-stamp $(MSG_SOURCES)
+	@if [ -f msg_defs/CMakeLists.txt ]; then \
+	  cmake -S msg_defs -B $(BUILD)/lg_interfaces -DCMAKE_INSTALL_PREFIX=$(VENV) \
+	    -DPython3_EXECUTABLE=$(BIN)/python -DBUILD_TESTING=OFF -DCMAKE_BUILD_TYPE=Release >/dev/null && \
+	  cmake --build $(BUILD)/lg_interfaces -j2 >/dev/null && \
+	  cmake --install $(BUILD)/lg_interfaces >/dev/null; \
+	fi
+	touch $@
+
+interfaces: $(VENV)/.interfaces-stamp
+
+# lg_ros is installed the way colcon does it, so lib/lg_ros/<exe> and the ament index exist.
+install: interfaces
+	rm -rf $(BUILD)/lib
+	$(BIN)/python setup.py --quiet build --build-base $(BUILD) install --prefix $(VENV) \
+	  --single-version-externally-managed --record $(VENV)/lg_ros-files.txt >/dev/null
+	ln -sf ../lib/lg_ros/lg $(BIN)/lg
+
+run: install
+	$(BIN)/lg drop --plot bags/baseline_drop.png --csv bags/baseline_drop.csv
+
+test: install
+	$(BIN)/python -m pytest
+
+bench: install
+	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(BUILD) *.egg-info
