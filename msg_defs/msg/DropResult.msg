@@ -1,0 +1,17 @@
+# Summary of one drop: its design, the four objectives (MODEL.md §6) and the metrics.
+std_msgs/Header header             # stamp: simulated time at the end of the drop
+uint32 drop_id                     # [-] index of the drop within the run
+string model                       # [-] "flexible" or "two_mass"
+string tire_model                  # [-] "linear", "hertz" or "hybrid"
+float64[4] design                  # [Pa, m^2, N/m, N*s/m] P0, A0, k2, c2
+float64[4] objectives              # [(m/s^2)^2*s, -, Pa, s] F1 = int a^2 dt, F2 = -eta, F3 = max|sigma_avg_1|, F4 = t_b; NaN when not ok
+float64 efficiency                 # [-] shock-absorber efficiency eta
+float64 peak_tire_force            # [N] max vertical ground force
+float64 peak_strut_force           # [N] max strut force
+float64 max_stroke                 # [m] max stroke
+float64 peak_acceleration          # [m/s^2] max |fuselage acceleration|
+float64 settling_time              # [s] t_b
+float64 final_displacement         # [m] u0(Tf)
+bool ok                            # [-] false when the drop failed (bottomed, diverged, bad input)
+bool bottomed                      # [-] true when the stroke exceeded s_max
+string error                       # [-] why the drop failed; empty when ok
