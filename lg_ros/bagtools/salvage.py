@@ -1,0 +1,106 @@
+"""Read every complete record of an MCAP file, however it ends.
+
+A writer killed mid-file leaves no summary, index or footer, and its last record is cut
+short. The `mcap` stream reader walks the data section record by record; this module
+stops it cleanly at the first record that is truncated or unreadable and says where.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import BinaryIO, Iterator
+
+from mcap.exceptions import InvalidMagic, McapError
+from mcap.records import (
+    Attachment,
+    Channel,
+    Chunk,
+    Footer,
+    Header,
+    McapRecord,
+    Message,
+    Metadata,
+    Schema,
+)
+from mcap.stream_reader import StreamReader, breakup_chunk
+
+
+class _Truncated(Exception):
+    """A read came back shorter than the record said it would be."""
+
+
+class _ExactReader:
+    """File wrapper whose reads return exactly what was asked for, or raise _Truncated.
+
+    mcap's ReadDataStream accepts a short read as long as it is not empty, which would
+    let a cut-off chunk be parsed from the bytes that happen to be there.
+    """
+
+    def __init__(self, stream: BinaryIO) -> None:
+        self._stream = stream
+        self.position = 0
+
+    def read(self, size: int = -1) -> bytes:
+        data = self._stream.read(size)
+        if size >= 0 and len(data) != size:
+            raise _Truncated(f'file ends {size - len(data)} bytes into a record at byte {self.position}')
+        self.position += len(data)
+        return data
+
+
+@dataclass
+class Salvage:
+    """What could be read from one MCAP file, in file order."""
+
+    path: Path
+    header: Header | None = None
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    complete: bool = False            # a footer was read: the file was closed properly
+    readable_bytes: int = 0           # end of the last complete record
+    file_bytes: int = 0
+    stop_reason: str = ''             # why reading stopped early; empty when complete
+
+    @property
+    def dropped_bytes(self) -> int:
+        return self.file_bytes - self.readable_bytes
+
+
+def salvage_records(path: Path, salvage: Salvage) -> Iterator[McapRecord]:
+    """Yield the complete records of `path` (chunks opened up), filling `salvage` as it goes.
+
+    Schemas and channels are recorded in `salvage` before any message that uses them is
+    yielded. Truncation or corruption ends the iteration; `salvage.stop_reason` says why.
+    """
+    salvage.file_bytes = path.stat().st_size
+    with path.open('rb') as raw:
+        reader = _ExactReader(raw)
+        records = StreamReader(reader, emit_chunks=True, validate_crcs=True,
+                               record_size_limit=salvage.file_bytes).records
+        while True:
+            try:
+                record = next(records)
+                inner = breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]
+            except StopIteration:
+                salvage.readable_bytes = reader.position
+                return
+            except InvalidMagic:
+                salvage.stop_reason = 'no MCAP magic'
+                return
+            except (_Truncated, McapError, struct.error, ValueError, OverflowError) as exc:
+                # ValueError covers a bad CRC and undecodable text in a corrupt record.
+                salvage.stop_reason = str(exc) or type(exc).__name__
+                return
+            salvage.readable_bytes = reader.position
+            for item in inner:
+                if isinstance(item, Header):
+                    salvage.header = item
+                elif isinstance(item, Schema):
+                    salvage.schemas.setdefault(item.id, item)
+                elif isinstance(item, Channel):
+                    salvage.channels.setdefault(item.id, item)
+                elif isinstance(item, Footer):
+                    salvage.complete = True
+                if isinstance(item, (Schema, Channel, Message, Metadata, Attachment)):
+                    yield item
