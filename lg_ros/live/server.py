@@ -1,0 +1,66 @@
+"""A Foxglove WebSocket server for watching drops live, without a ROS bridge (foxglove-sdk).
+
+The simulator advertises its topics once and logs each message's CDR bytes; Foxglove
+decodes them with the advertised ros2msg schemas. Nothing is serialised while no client
+is subscribed, so an idle live view costs the simulator nothing.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from lg_ros.errors import ConfigError
+from lg_ros.live.schemas import ros2msg_schema
+
+DEFAULT_HOST = '127.0.0.1'  # loopback unless asked otherwise: the server has no auth
+
+
+class LiveServer:
+    """One Foxglove WebSocket server with one channel per advertised ROS topic."""
+
+    def __init__(self, port: int, host: str = DEFAULT_HOST, name: str = 'lg_ros') -> None:
+        import foxglove
+
+        if not 0 <= port <= 65535:
+            raise ConfigError(f'foxglove_port must be in 0..65535 (0 = any free port), not {port}')
+        self._foxglove = foxglove
+        self._context = foxglove.Context()  # private: never mixes with other SDK users
+        try:
+            self._server = foxglove.start_server(name=name, host=host, port=port,
+                                                 context=self._context)
+        except Exception as exc:  # port in use, bad host: one line for the node's log
+            raise ConfigError(f'cannot serve Foxglove on {host}:{port}: {exc}') from None
+        self._channels: dict[str, Any] = {}
+
+    @property
+    def port(self) -> int:
+        return self._server.port
+
+    def advertise(self, topic: str, msgtype: str) -> None:
+        """Offer `topic` ('pkg/msg/Name' CDR messages) to clients."""
+        if topic in self._channels:
+            return
+        schema = self._foxglove.Schema(name=msgtype, encoding='ros2msg',
+                                       data=ros2msg_schema(msgtype).encode())
+        self._channels[topic] = self._foxglove.Channel(
+            topic, schema=schema, message_encoding='cdr', context=self._context)
+
+    def wanted(self, topic: str) -> bool:
+        """True when a client subscribes to `topic`: only then is serialising worth it."""
+        channel = self._channels.get(topic)
+        return channel is not None and channel.has_sinks()
+
+    def log(self, topic: str, cdr: bytes, log_time_ns: int | None = None) -> None:
+        """Send one CDR-serialised message (as rclpy.serialization.serialize_message gives)."""
+        self._channels[topic].log(cdr, log_time=log_time_ns)
+
+    def log_message(self, topic: str, msg: Any, log_time_ns: int | None = None) -> None:
+        """Serialise an rclpy message and send it, if anyone is watching `topic`."""
+        if self.wanted(topic):
+            from rclpy.serialization import serialize_message
+            self.log(topic, serialize_message(msg), log_time_ns)
+
+    def close(self) -> None:
+        for channel in self._channels.values():
+            channel.close()
+        self._channels.clear()
+        self._server.stop()
