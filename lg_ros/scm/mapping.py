@@ -1,0 +1,170 @@
+"""The one-step cell map C(z) of a batch of cells (MODEL.md §9-§10, Eq. 21-24).
+
+For each cell: evaluate the centre, form the finite-difference Jacobian in normalised
+coordinates, take the Fliege-Svaiter direction, and search the step by Armijo in lock-step
+across the batch. Every stage evaluates all cells' designs in one call.
+
+Choices (documented in the README, "Optimising offline"):
+- The step follows the unit direction u = v/||v|| (Eq. 24 reads x + t v/||v||): the
+  first trial moves one cell (t = max h) and t halves on failure. Once the trial point
+  stays inside the starting cell the cell maps to itself whatever Armijo says, so that is
+  the floor, and it costs no evaluation.
+- Difference probes sit at fd_step cell widths from the centre. With fd_step = 1 they are
+  the neighbouring cells' centres, which the cache serves for free.
+- A cell on the box boundary represents the face: direction components that point out
+  of the box are removed (the direction is recomputed with those coordinates held), the
+  projected steepest descent on the face. Without it no Pareto set on a bound could be
+  found (every boundary cell would walk along the face). A trial point outside the box
+  still maps the cell to the sink.
+- A cell whose centre fails, or whose Jacobian cannot be formed because probes fail on
+  both sides, maps to the sink. A failed trial point fails the Armijo test.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lg_ros.scm.cells import SINK, CellGrid
+from lg_ros.scm.descent import pareto_descent
+
+_MAX_HALVINGS = 40
+
+
+@dataclass(frozen=True)
+class MapSettings:
+    fd_step: float = 1.0          # difference step, in cell widths of the current grid
+    fd_scheme: str = 'central'    # 'central' or 'forward'
+    armijo_beta: float = 1e-4
+
+
+@dataclass
+class CellMap:
+    """The map of a batch of cells with what was learned on the way."""
+
+    cells: np.ndarray      # (B,) linear indices
+    image: np.ndarray      # (B,) C(z), SINK for cells leaving the box or failing
+    f_centre: np.ndarray   # (B, m) objectives at the centres (nan where failed)
+    ok_centre: np.ndarray  # (B,) centre evaluated successfully
+    v_norm: np.ndarray     # (B,) ||v|| of the (projected) direction; nan where not formed
+    step: np.ndarray       # (B,) accepted step length t; 0 for self-maps and sinks
+
+
+def _to_design(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    return lower + x * (upper - lower)
+
+
+def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
+              upper: np.ndarray, settings: MapSettings) -> CellMap:
+    """C(z) for each cell in `cells` (linear indices on `grid`); `evaluate` is batched."""
+    cells = np.asarray(cells, dtype=np.int64)
+    B, N = cells.size, grid.dim
+    z = grid.coords(cells)
+    x0 = grid.centre(z)
+    F0, ok0 = evaluate(_to_design(x0, lower, upper))
+    m = F0.shape[1]
+
+    J, ok_j = _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings)
+    v = _projected_direction(grid, z, J, ok_j)
+    v_norm = np.linalg.norm(v, axis=1)
+    grad_scale = np.maximum(np.abs(J).max(axis=(1, 2), initial=0.0), 1.0)
+    moving = ok_j & (v_norm > 1e-12 * grad_scale)
+
+    image = np.where(ok_j, cells, SINK)          # default: self-map, or sink if no Jacobian
+    accepted = np.zeros(B)
+    u = np.zeros((B, N))
+    u[moving] = v[moving] / v_norm[moving, None]
+    slope = np.einsum('bij,bj->bi', J, u)        # J u, the predicted decrease per unit step
+    t = np.full(B, float(grid.h.max()))
+    active = moving.copy()
+    for _ in range(_MAX_HALVINGS):
+        if not active.any():
+            break
+        trial = x0 + t[:, None] * u
+        target = grid.locate(trial)
+        leaves = active & (target == SINK)
+        image[leaves] = SINK
+        stays = active & (target == cells)       # floor: the image is the cell itself
+        active &= ~(leaves | stays)
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        Ft, okt = evaluate(_to_design(trial[idx], lower, upper))
+        bound = F0[idx] + settings.armijo_beta * t[idx, None] * slope[idx]
+        good = okt & np.all(Ft <= bound, axis=1)
+        image[idx[good]] = target[idx[good]]
+        accepted[idx[good]] = t[idx[good]]
+        active[idx[good]] = False
+        t[active] *= 0.5
+    f_centre = np.where(ok0[:, None], F0, np.nan)
+    return CellMap(cells=cells, image=image, f_centre=f_centre, ok_centre=ok0,
+                   v_norm=np.where(ok_j, v_norm, np.nan), step=accepted)
+
+
+def _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings):
+    """Finite-difference Jacobian (B, m, N) in normalised coordinates, and where it exists."""
+    B, N = z.shape
+    m = F0.shape[1]
+    s = float(settings.fd_step)
+    h = grid.h
+    # probe points: +s and -s cell widths along each coordinate, where inside the box
+    eye = np.eye(N)
+    plus = grid.centre(z[:, None, :], s * eye[None])            # (B, N, N)
+    minus = grid.centre(z[:, None, :], -s * eye[None])
+    axis = np.arange(N)
+    plus_in = plus[:, axis, axis] <= 1.0
+    minus_in = minus[:, axis, axis] >= 0.0
+    want_minus = minus_in & ((settings.fd_scheme == 'central') | ~plus_in)
+    ask_plus = plus_in & ok0[:, None]
+    ask_minus = want_minus & ok0[:, None]
+    points = np.concatenate([plus[ask_plus], minus[ask_minus]])
+    Fp = np.full((B, N, m), np.nan)
+    Fm = np.full((B, N, m), np.nan)
+    okp = np.zeros((B, N), bool)
+    okm = np.zeros((B, N), bool)
+    if len(points):
+        Fq, okq = evaluate(_to_design(points, lower, upper))
+        n_plus = int(ask_plus.sum())
+        Fp[ask_plus], okp[ask_plus] = Fq[:n_plus], okq[:n_plus]
+        Fm[ask_minus], okm[ask_minus] = Fq[n_plus:], okq[n_plus:]
+    # forward scheme: fall back to the backward probe only where the forward one is missing
+    if settings.fd_scheme == 'forward':
+        need = ~okp & minus_in & ok0[:, None] & ~ask_minus
+        if need.any():
+            Fq, okq = evaluate(_to_design(minus[need], lower, upper))
+            Fm[need], okm[need] = Fq, okq
+    step = s * h[None, :, None]                                  # (1, N, 1)
+    d_central = (Fp - Fm) / (2 * step)
+    d_plus = (Fp - F0[:, None, :]) / step
+    d_minus = (F0[:, None, :] - Fm) / step
+    both = (okp & okm)[..., None]
+    if settings.fd_scheme == 'central':
+        D = np.where(both, d_central, np.where(okp[..., None], d_plus, d_minus))
+    else:
+        D = np.where(okp[..., None], d_plus, d_minus)
+    ok_j = ok0 & np.all(okp | okm, axis=1)
+    D = np.where(ok_j[:, None, None], D, 0.0)
+    return D.transpose(0, 2, 1), ok_j                            # (B, m, N)
+
+
+def _projected_direction(grid, z, J, ok_j):
+    """Fliege-Svaiter direction, with outward components held on boundary cells."""
+    B, m, N = J.shape
+    at_lower = z == 0
+    at_upper = z == grid.n - 1
+    held = np.zeros((B, N), bool)
+    v = np.zeros((B, N))
+    todo = ok_j.copy()
+    for _ in range(N + 1):
+        idx = np.flatnonzero(todo)
+        if idx.size == 0:
+            break
+        Jf = np.where(held[idx, None, :], 0.0, J[idx])
+        v_idx, _ = pareto_descent(Jf)
+        v[idx] = v_idx
+        outward = ((at_lower[idx] & (v_idx < 0)) | (at_upper[idx] & (v_idx > 0))) & ~held[idx]
+        newly = outward.any(axis=1)
+        held[idx] |= outward
+        todo[:] = False
+        todo[idx[newly]] = True
+    return v

@@ -1,0 +1,241 @@
+"""Simple Cell Mapping with subdivision (MODEL.md §9-§10): the `optimise` driver.
+
+A run is a fixed, deterministic sequence of evaluation batches. Level 0 maps every cell of
+the coarse grid; each later level maps the children of the previous level's periodic
+cells on a grid `subdivide` times finer per dimension. `levels` counts these refinements,
+so a run makes `levels + 1` passes (the paper: 10^4 coarse cells, levels = 1, subdivide =
+3, i.e. a 30^4 grid at the end).
+
+On a refined level a sequence may step out of the children being studied. Its image is
+a cell of the same fine grid, so it is mapped too, in up to `max_expansions` further
+rounds, so that the fine search can follow the descent outside the coarse covering set;
+images still unmapped after that count as the sink.
+
+The Pareto set is the non-dominated subset of the successfully evaluated centres of the
+last level's periodic cells; failed designs are never Pareto points.
+"""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lg_ros.scm import checkpoint as ckpt
+from lg_ros.scm.cells import SINK, CellGrid
+from lg_ros.scm.mapping import MapSettings, map_cells
+from lg_ros.scm.pareto import non_dominated
+from lg_ros.scm.problem import EvaluationCache, Problem
+from lg_ros.scm.unravel import PERIODIC, SINK_KIND, TRANSIENT, unravel
+
+
+@dataclass(frozen=True)
+class ScmProgress:
+    """What the `progress` callback receives, after every batch of cells."""
+
+    level: int            # 0 = coarse grid
+    n_levels: int         # passes in the run, levels + 1
+    cells_done: int       # cells mapped so far at this level (expansions included)
+    cells_total: int      # cells known to need mapping at this level so far
+    evaluations: int      # distinct designs evaluated (resumed ones included)
+    cache_hits: int       # lookups answered by the cache
+    candidates: int       # periodic cells found at the last finished level
+    elapsed: float        # [s] since the run started
+
+
+@dataclass(frozen=True)
+class LevelCells:
+    """The classification of every cell mapped at one level (aligned arrays, sorted cells)."""
+
+    level: int
+    divisions: tuple[int, ...]
+    cells: np.ndarray       # linear indices on this level's grid
+    image: np.ndarray       # C(z); SINK = 0
+    group: np.ndarray       # Hsu's group number: 0 sink, 1.. periodic groups
+    step: np.ndarray        # Hsu's step number
+    period: np.ndarray      # Hsu's period number
+    kind: np.ndarray        # 0 sink, 1 transient, 2 periodic (see lg_ros.scm.unravel)
+    centre_x: np.ndarray    # (n, N) cell centres, in design units
+    centre_f: np.ndarray    # (n, m) objectives at the centres (nan if failed)
+    centre_ok: np.ndarray   # (n,)
+
+
+@dataclass(frozen=True)
+class LevelStats:
+    level: int
+    divisions: tuple[int, ...]
+    cells_mapped: int
+    expansion_cells: int    # cells mapped because a sequence left the studied set
+    periodic: int
+    transient: int
+    sink: int
+    groups: int
+    evaluations: int        # new distinct designs at this level
+    lookups: int            # designs asked for at this level (evaluated or cached)
+    wall_time: float
+
+
+@dataclass(frozen=True)
+class ScmResult:
+    pareto_x: np.ndarray                  # (p, N) designs
+    pareto_f: np.ndarray                  # (p, m) objectives
+    pareto_cells: np.ndarray              # (p,) their cells on the last level's grid
+    cells_per_level: list[int]            # cells mapped at each level
+    n_evaluations: int                    # distinct designs evaluated (checkpointed included)
+    n_cache_hits: int                     # lookups answered by the cache
+    n_evaluated_here: int                 # designs this process passed to the problem
+    n_resumed: int                        # designs loaded from the checkpoint
+    wall_time: float
+    history: list[LevelStats]
+    levels: list[LevelCells] = field(repr=False)
+
+    @property
+    def candidates_per_level(self) -> list[int]:
+        return [h.periodic for h in self.history]
+
+
+def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
+             subdivide: int = 3, fd_step: float = 1.0, armijo_beta: float = 1e-4,
+             checkpoint: str | None = None,
+             progress: Callable[[ScmProgress], None] | None = None, *,
+             fd_scheme: str = 'central', batch_size: int = 1024,
+             max_expansions: int = 3) -> ScmResult:
+    """Pareto set of `problem` by Simple Cell Mapping with subdivision.
+
+    divisions: cells per dimension of the coarse grid (int, or one per dimension).
+    levels: subdivision refinements after the coarse pass (0 = coarse grid only).
+    subdivide: children per dimension of each candidate cell at each refinement.
+    fd_step: finite-difference step in cell widths of the current grid (1 = neighbour centres).
+    armijo_beta: sufficient-decrease constant of Eq. 23.
+    checkpoint: file to save the run to after every batch, and to resume from if present.
+    progress: called with an ScmProgress after every batch of cells.
+    fd_scheme: 'central' (one-sided at the box) or 'forward' differences.
+    batch_size: cells mapped per batch (bounds the designs lost to a kill, and the memory).
+    max_expansions: rounds of mapping cells outside the studied set on refined levels.
+    """
+    lower = np.asarray(problem.lower, dtype=float).ravel()
+    upper = np.asarray(problem.upper, dtype=float).ravel()
+    dim = lower.size
+    if upper.size != dim or not np.all(np.isfinite(lower) & np.isfinite(upper) & (upper > lower)):
+        raise ValueError('problem bounds must be finite with lower < upper in every dimension')
+    if np.isscalar(divisions) or np.ndim(divisions) == 0:
+        divisions = (int(divisions),) * dim
+    divisions = tuple(int(n) for n in divisions)
+    if len(divisions) != dim:
+        raise ValueError(f'divisions has {len(divisions)} entries for a {dim}-variable problem')
+    if levels < 0 or subdivide < 1 or batch_size < 1 or max_expansions < 0:
+        raise ValueError('need levels >= 0, subdivide >= 1, batch_size >= 1, max_expansions >= 0')
+    if not fd_step > 0 or fd_scheme not in ('central', 'forward') or not armijo_beta > 0:
+        raise ValueError("need fd_step > 0, armijo_beta > 0 and fd_scheme 'central'|'forward'")
+    settings = MapSettings(fd_step=float(fd_step), fd_scheme=fd_scheme,
+                           armijo_beta=float(armijo_beta))
+    key = ckpt.fingerprint(problem, divisions=divisions, levels=int(levels),
+                           subdivide=int(subdivide), fd_step=float(fd_step),
+                           fd_scheme=fd_scheme, armijo_beta=float(armijo_beta),
+                           max_expansions=int(max_expansions))
+
+    started = time.perf_counter()
+    state = {'level': 0}
+
+    def save(cache: EvaluationCache) -> None:
+        if checkpoint is not None:
+            X, F, ok = cache.arrays()
+            ckpt.save(checkpoint, key, X, F, ok, level=state['level'])
+
+    cache = EvaluationCache(problem, on_batch=save)
+    n_resumed = 0
+    if checkpoint is not None:
+        stored = ckpt.load(checkpoint, key)
+        if stored is not None:
+            cache.preload(*stored)
+            n_resumed = cache.size
+
+    grid = CellGrid(divisions)
+    cells = np.arange(1, grid.size + 1, dtype=np.int64)
+    history: list[LevelStats] = []
+    level_cells: list[LevelCells] = []
+    candidates = 0
+    for level in range(levels + 1):
+        state['level'] = level
+        level_start, size0, lookups0 = time.perf_counter(), cache.size, cache.lookups
+
+        def report(done: int, total: int) -> None:
+            if progress is not None:
+                progress(ScmProgress(level=level, n_levels=levels + 1, cells_done=done,
+                                     cells_total=total, evaluations=cache.size,
+                                     cache_hits=cache.hits, candidates=candidates,
+                                     elapsed=time.perf_counter() - started))
+
+        maps = _map_level(grid, cells, cache.evaluate, lower, upper, settings, batch_size,
+                          max_expansions if level > 0 else 0, report)
+        order = np.argsort(maps['cells'], kind='stable')
+        mapped = {k: v[order] for k, v in maps.items()}
+        un = unravel(mapped['cells'], mapped['image'])
+        kind = un.kind
+        centre_x = lower + grid.centre(grid.coords(un.cells)) * (upper - lower)
+        level_cells.append(LevelCells(
+            level=level, divisions=grid.divisions, cells=un.cells, image=un.image,
+            group=un.group, step=un.step, period=un.period, kind=kind, centre_x=centre_x,
+            centre_f=mapped['f_centre'], centre_ok=mapped['ok_centre']))
+        candidates = int(np.count_nonzero(kind == PERIODIC))
+        history.append(LevelStats(
+            level=level, divisions=grid.divisions, cells_mapped=int(un.cells.size),
+            expansion_cells=int(un.cells.size - cells.size), periodic=candidates,
+            transient=int(np.count_nonzero(kind == TRANSIENT)),
+            sink=int(np.count_nonzero(kind == SINK_KIND)), groups=un.n_groups,
+            evaluations=cache.size - size0, lookups=cache.lookups - lookups0,
+            wall_time=time.perf_counter() - level_start))
+        report(int(un.cells.size), int(un.cells.size))
+        if level == levels or candidates == 0:
+            break
+        cells = grid.children(un.periodic, subdivide)
+        grid = grid.refine(subdivide)
+
+    last = level_cells[-1]
+    is_candidate = (last.kind == PERIODIC) & last.centre_ok
+    cand = np.flatnonzero(is_candidate)
+    front = cand[non_dominated(last.centre_f[cand])]
+    return ScmResult(
+        pareto_x=last.centre_x[front], pareto_f=last.centre_f[front],
+        pareto_cells=last.cells[front], cells_per_level=[h.cells_mapped for h in history],
+        n_evaluations=cache.size, n_cache_hits=cache.hits,
+        n_evaluated_here=cache.evaluated_here, n_resumed=n_resumed,
+        wall_time=time.perf_counter() - started, history=history, levels=level_cells)
+
+
+def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
+               settings: MapSettings, batch_size: int, max_expansions: int,
+               report: Callable[[int, int], None]) -> dict[str, np.ndarray]:
+    """Map `cells` in batches, then the outside cells their sequences reach."""
+    parts: list = []
+    known = np.sort(cells)
+    todo = known
+    done = 0
+    for expansion in range(max_expansions + 1):
+        total = done + todo.size
+        for start in range(0, todo.size, batch_size):
+            part = map_cells(grid, todo[start:start + batch_size], evaluate, lower, upper,
+                             settings)
+            parts.append(part)
+            done += part.cells.size
+            report(done, total)
+        if expansion == max_expansions:
+            break
+        images = np.concatenate([p.image for p in parts[-_count(todo, batch_size):]])
+        outside = np.unique(images[images != SINK])
+        outside = outside[~np.isin(outside, known)]
+        if outside.size == 0:
+            break
+        known = np.union1d(known, outside)
+        todo = outside
+    return {
+        'cells': np.concatenate([p.cells for p in parts]),
+        'image': np.concatenate([p.image for p in parts]),
+        'f_centre': np.concatenate([p.f_centre for p in parts]),
+        'ok_centre': np.concatenate([p.ok_centre for p in parts]),
+    }
+
+
+def _count(todo: np.ndarray, batch_size: int) -> int:
+    return -(-todo.size // batch_size)

@@ -1,0 +1,76 @@
+"""Pareto filtering and the knee set of MODEL.md §10 (paper §4.3)."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256) -> np.ndarray:
+    """Sorted indices of the rows of F (n, m) that no other ok row dominates (minimisation).
+
+    Rows with ok False (or non-finite objectives) are never returned and dominate nothing.
+    Identical rows do not dominate each other, so duplicates are all kept.
+    """
+    F = np.asarray(F, dtype=float)
+    valid = np.all(np.isfinite(F), axis=1)
+    if ok is not None:
+        valid &= np.asarray(ok, dtype=bool)
+    idx = np.flatnonzero(valid)
+    G = F[idx]
+    # A dominating row has a smaller (floating, hence monotone) sum, or an equal sum and is
+    # lexicographically smaller, so in this order every row's dominators come before it;
+    # and a dominated row always has a non-dominated dominator, so comparing each block of
+    # rows with the front found so far and with its own survivors is enough.
+    order = np.lexsort(tuple(G[:, ::-1].T) + (G.sum(axis=1),))
+    front = np.empty((0, G.shape[1]))
+    kept: list[np.ndarray] = []
+    for start in range(0, order.size, chunk):
+        rows = order[start:start + chunk]
+        block = G[rows]
+        alive = ~_dominated_by(front, block)
+        rows, block = rows[alive], block[alive]
+        alive = ~_dominated_by(block, block)
+        kept.append(rows[alive])
+        front = np.concatenate([front, block[alive]])
+    return np.sort(idx[np.concatenate(kept)]) if kept else idx
+
+
+def _dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """For each row of Q, whether some row of P dominates it."""
+    if len(P) == 0 or len(Q) == 0:
+        return np.zeros(len(Q), bool)
+    le = np.ones((len(Q), len(P)), bool)
+    lt = np.zeros((len(Q), len(P)), bool)
+    for j in range(Q.shape[1]):   # objective by objective: m is small, the pairs are many
+        q, p = Q[:, j, None], P[None, :, j]
+        le &= p <= q
+        lt |= p < q
+    return np.any(le & lt, axis=1)
+
+
+def knee_set(F: np.ndarray, c: float = 100.0, k: int = 15) -> np.ndarray:
+    """Sorted indices of the knee set of a Pareto front F (s, m) (paper §4.3).
+
+    With r_min, r_max the componentwise min and max of F and Delta = ||r_max - r_min|| / c,
+    the knee set is the points inside the ball B(r_min, j*Delta) for the smallest integer
+    j >= 1 for which the ball holds at least k points (all points if there are fewer than
+    k). F is used as given, so pass it in normalised objective space (GearProblem's
+    objectives are already divided by the baseline values).
+    """
+    F = np.asarray(F, dtype=float)
+    if F.ndim != 2:
+        raise ValueError(f'F must be (s, m), got shape {F.shape}')
+    if c <= 0 or k < 1:
+        raise ValueError('knee_set needs c > 0 and k >= 1')
+    s = F.shape[0]
+    if s <= k:
+        return np.arange(s)
+    r_min, r_max = F.min(axis=0), F.max(axis=0)
+    delta = np.linalg.norm(r_max - r_min) / c
+    dist = np.linalg.norm(F - r_min, axis=1)
+    if delta == 0.0:
+        return np.arange(s)
+    d_k = np.sort(dist)[k - 1]
+    j = max(1, int(np.ceil(d_k / delta * (1 - 1e-12))))
+    while np.count_nonzero(dist <= j * delta) < k:   # guard against rounding in ceil
+        j += 1
+    return np.flatnonzero(dist <= j * delta)

@@ -1,0 +1,113 @@
+"""What SCM needs from a problem, and the evaluation cache that stands in front of it."""
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Problem(Protocol):
+    """A box-bounded multi-objective minimisation problem, evaluated in batches.
+
+    `evaluate` gets a (B, N) array of designs inside [lower, upper] and returns the (B, m)
+    objectives and a (B,) bool array: False marks a failed design, whose objective row is
+    ignored. It is only ever called with whole batches, never design by design.
+    A problem may also have a `fingerprint` string attribute naming everything that
+    changes its answers; checkpoints refuse to resume a different problem.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class EvaluationCache:
+    """Exact-design memo in front of `problem.evaluate`: no design is evaluated twice.
+
+    Keys are the bytes of the float64 design row, so only bit-identical designs hit.
+    `lookups` counts rows asked for, `size` the distinct designs held; their difference is
+    the number of cache hits, the same for an uninterrupted run and a resumed one.
+    """
+
+    def __init__(self, problem: Problem, n_objectives: int | None = None,
+                 on_batch: Callable[['EvaluationCache'], None] | None = None) -> None:
+        self.problem = problem
+        self.dim = int(np.asarray(problem.lower).size)
+        self.m = n_objectives
+        self._index: dict[bytes, int] = {}
+        self._x: list[np.ndarray] = []
+        self._f: list[np.ndarray] = []
+        self._ok: list[np.ndarray] = []
+        self.lookups = 0
+        self.evaluated_here = 0      # designs this process passed to the problem
+        self.batches = 0
+        self.on_batch = on_batch
+
+    @property
+    def size(self) -> int:
+        return len(self._index)
+
+    @property
+    def hits(self) -> int:
+        return self.lookups - self.size
+
+    def preload(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray) -> None:
+        """Fill the cache from a checkpoint (rows in their original evaluation order)."""
+        if len(X):
+            self._store(np.asarray(X, float), np.asarray(F, float), np.asarray(ok, bool))
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """All cached designs, objectives and ok flags, in evaluation order."""
+        if not self._x:
+            m = self.m or 0
+            return np.zeros((0, self.dim)), np.zeros((0, m)), np.zeros(0, bool)
+        return np.concatenate(self._x), np.concatenate(self._f), np.concatenate(self._ok)
+
+    def _store(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray) -> None:
+        if self.m is None:
+            self.m = F.shape[1]
+        base = self.size
+        for i, row in enumerate(X):
+            self._index[row.tobytes()] = base + i
+        self._x.append(X)
+        self._f.append(F)
+        self._ok.append(ok)
+        self._flat = None
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Objectives and ok flags of designs X (B, N); only unseen designs reach the problem."""
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        self.lookups += len(X)
+        keys = [row.tobytes() for row in X]
+        new_rows: dict[bytes, int] = {}
+        for i, key in enumerate(keys):
+            if key not in self._index and key not in new_rows:
+                new_rows[key] = i
+        if new_rows:
+            Xn = X[list(new_rows.values())]
+            F, ok = self.problem.evaluate(Xn.copy())
+            F = np.asarray(F, dtype=float).reshape(len(Xn), -1)
+            ok = np.asarray(ok, dtype=bool).reshape(len(Xn)) & np.all(np.isfinite(F), axis=1)
+            if self.m is not None and F.shape[1] != self.m:
+                raise ValueError(f'problem returned {F.shape[1]} objectives, expected {self.m}')
+            self._store(Xn, F, ok)
+            self.evaluated_here += len(Xn)
+            self.batches += 1
+            if self.on_batch is not None:
+                self.on_batch(self)
+        rows = np.fromiter((self._index[k] for k in keys), dtype=np.int64, count=len(keys))
+        Fall, okall = self._flat_arrays()
+        return Fall[rows], okall[rows]
+
+    def _flat_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        if getattr(self, '_flat', None) is None or self._flat[0].shape[0] != self.size:
+            if len(self._f) > 1:   # consolidate so lookups stay O(rows)
+                self._x = [np.concatenate(self._x)]
+                self._f = [np.concatenate(self._f)]
+                self._ok = [np.concatenate(self._ok)]
+            self._flat = (self._f[0], self._ok[0]) if self._f else (np.zeros((0, self.m or 0)),
+                                                                    np.zeros(0, bool))
+        return self._flat
