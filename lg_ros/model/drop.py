@@ -1,0 +1,281 @@
+"""Public drop API: `simulate_drop` (one drop, time series) and `evaluate_designs` (a batch).
+
+Both call the same compiled integrator (lg_ros.model.integrator.drop_one), so a design's
+objectives are bit-identical whichever way it is simulated.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from lg_ros.model import integrator as core
+from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
+from lg_ros.model.params import GearParams
+from lg_ros.model.structure import MODELS, Structure, build_structure, initial_displacement, \
+    rod_stresses
+
+TIRE_MODELS: tuple[str, str, str] = ('linear', 'hertz', 'hybrid')
+TIRE_MODE_NAMES: tuple[str, str, str] = ('none', 'linear', 'hertz')   # tire_mode: 0 = no contact
+OBJECTIVE_NAMES: tuple[str, str, str, str] = ('F1', 'F2', 'F3', 'F4')
+OBJECTIVE_UNITS: tuple[str, str, str, str] = ('(m/s^2)^2*s', '-', 'Pa', 's')
+METRIC_NAMES: tuple[str, ...] = ('efficiency', 'peak_tire_force', 'peak_strut_force', 'max_stroke',
+                                 'peak_acceleration', 'settling_time', 'final_displacement')
+METRIC_UNITS: dict[str, str] = {'efficiency': '-', 'peak_tire_force': 'N',
+                                'peak_strut_force': 'N', 'max_stroke': 'm',
+                                'peak_acceleration': 'm/s^2', 'settling_time': 's',
+                                'final_displacement': 'm'}
+
+# Integrator step, s. Chosen by measured accuracy against the Radau reference (see README).
+STEP = 1e-4
+
+_TIRE_CODES = {'linear': core.TIRE_LINEAR, 'hertz': core.TIRE_HERTZ, 'hybrid': core.TIRE_HYBRID}
+_METRIC_INDEX = {'efficiency': core.M_EFFICIENCY, 'peak_tire_force': core.M_PEAK_TIRE,
+                 'peak_strut_force': core.M_PEAK_STRUT, 'max_stroke': core.M_MAX_STROKE,
+                 'peak_acceleration': core.M_PEAK_ACC, 'settling_time': core.M_SETTLING,
+                 'final_displacement': core.M_FINAL_U0}
+_STATUS_TEXT = {core.BOTTOMED: 'bottomed', core.NONFINITE: 'non-finite state',
+                core.NEWTON_FAILED: 'force iteration did not converge',
+                core.DIVERGED: 'diverged'}
+
+
+def _check_model(model: str, tire_model: str | None) -> str:
+    if model not in MODELS:
+        raise ValueError(f'model must be one of {", ".join(MODELS)}, got {model!r}')
+    tire = 'hybrid' if tire_model is None else tire_model
+    if tire not in TIRE_MODELS:
+        raise ValueError(f'tire_model must be one of {", ".join(TIRE_MODELS)}, got {tire_model!r}')
+    return tire
+
+
+def pack_parameters(p: GearParams) -> np.ndarray:
+    """The integrator's parameter vector for one gear (design included)."""
+    v = np.empty(core.N_PARAMS)
+    v[core.I_PRELOAD] = p.P0 * p.A
+    v[core.I_V0] = p.V0
+    v[core.I_A] = p.A
+    v[core.I_GAMMA] = p.gamma
+    v[core.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * p.A0) ** 2)
+    v[core.I_KM] = p.km
+    v[core.I_KN] = p.kn
+    v[core.I_KSTOP] = p.k_stop
+    v[core.I_CSTOP] = p.c_stop
+    v[core.I_SMAX] = p.s_max
+    v[core.I_K2] = p.k2
+    v[core.I_C2] = p.c2
+    v[core.I_KH] = p.hertz_stiffness
+    v[core.I_EXP] = p.e
+    v[core.I_LN] = 3.0 * (1.0 - p.eps ** 2) / 4.0
+    v[core.I_HYST] = p.switch_hysteresis
+    v[core.I_VIMP_MIN] = p.v_imp_min
+    v[core.I_SINK] = p.v0
+    v[core.I_BAND] = p.settle_band
+    return v
+
+
+def _design_rows(p: GearParams, designs: np.ndarray) -> np.ndarray:
+    """Parameter vectors (B, N_PARAMS) for designs (B, 4) on gear p."""
+    base = pack_parameters(p)
+    rows = np.repeat(base[None, :], designs.shape[0], axis=0)
+    P0, A0, k2, c2 = designs.T
+    rows[:, core.I_PRELOAD] = P0 * p.A
+    rows[:, core.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * A0) ** 2)
+    rows[:, core.I_K2] = k2
+    rows[:, core.I_C2] = c2
+    return rows
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """Everything the integrator needs about one gear and model, design aside."""
+    structure: Structure
+    arrays: tuple
+    nsteps: int
+
+
+def _problem(p: GearParams, model: str, u_init: np.ndarray) -> _Problem:
+    st = build_structure(p, model)
+    nsteps = int(round(p.Tf / STEP))
+    arrays = (np.ascontiguousarray(st.mass), np.ascontiguousarray(st.damping),
+              np.ascontiguousarray(st.stiffness), st.gravity.copy(),
+              np.ascontiguousarray(st.coupling), np.linalg.inv(st.mass), st.stress1_u.copy(),
+              st.stress1_a.copy(), np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]),
+              np.ascontiguousarray(u_init, dtype=float))
+    return _Problem(st, arrays, nsteps)
+
+
+def _objectives(metrics: np.ndarray) -> np.ndarray:
+    return np.array([metrics[core.M_F1], -metrics[core.M_EFFICIENCY], metrics[core.M_F3],
+                     metrics[core.M_SETTLING]])
+
+
+def _error_text(status: int, metrics: np.ndarray) -> str:
+    if status == core.OK:
+        return ''
+    text = _STATUS_TEXT.get(int(status), f'failed (status {status})')
+    if status == core.BOTTOMED:
+        return f'bottomed: stroke {metrics[core.M_MAX_STROKE]:.4g} m exceeded s_max'
+    if math.isfinite(metrics[core.M_FAIL_TIME]):
+        text += f' at t = {metrics[core.M_FAIL_TIME]:.4g} s'
+    return text
+
+
+@dataclass
+class DropResult:
+    """One drop (MODEL.md §5-§6). Time series are sampled every dt_out; tire_mode indexes
+    TIRE_MODE_NAMES (0 = not in contact). For the two-mass model the nodal arrays hold the
+    rigid bodies (rod-1 nodes = y1, rod-2 nodes = y2) and the stresses are those of rigid rods
+    (see lg_ros.model.structure.rod_stresses)."""
+    t: np.ndarray
+    fuselage_displacement: np.ndarray
+    fuselage_velocity: np.ndarray
+    fuselage_acceleration: np.ndarray
+    stroke: np.ndarray
+    stroke_rate: np.ndarray
+    strut_force: np.ndarray
+    air_force: np.ndarray
+    oil_force: np.ndarray
+    friction_force: np.ndarray
+    tire_deflection: np.ndarray
+    tire_deflection_rate: np.ndarray
+    tire_force: np.ndarray
+    tire_mode: np.ndarray
+    tire_law: np.ndarray
+    nodal_displacement: np.ndarray
+    nodal_velocity: np.ndarray
+    nodal_stress: np.ndarray
+    avg_stress_rod1: np.ndarray
+    avg_stress_rod2: np.ndarray
+    objectives: np.ndarray
+    metrics: dict[str, float]
+    ok: bool
+    bottomed: bool
+    error: str
+    design: np.ndarray
+    model: str
+    tire_model: str
+    law_switches: int = 0
+    tire_mode_names: tuple[str, ...] = field(default=TIRE_MODE_NAMES)
+
+    @property
+    def stop_force(self) -> np.ndarray:
+        """Extension/bottoming stop part of the strut force, N."""
+        return self.strut_force - self.air_force - self.oil_force - self.friction_force
+
+
+@dataclass
+class Evaluation:
+    """A batch of drops: objectives (B, 4), NaN where not ok; metrics name -> (B,)."""
+    objectives: np.ndarray
+    ok: np.ndarray
+    errors: list[str]
+    metrics: dict[str, np.ndarray]
+    bottomed: np.ndarray
+    designs: np.ndarray
+    model: str
+    tire_model: str
+
+
+def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
+                  model: str = 'flexible', tire_model: str | None = None,
+                  dt_out: float = 1e-3) -> DropResult:
+    """Simulate one drop from touchdown to Tf and return its time series and objectives.
+
+    design = [P0, A0, k2, c2] (None: the values in params). dt_out must be a multiple of the
+    integrator step STEP. A bottomed or diverged drop returns ok=False, NaN objectives and
+    the error; its time series are kept up to the failure (a bottomed drop runs on its stop).
+    """
+    tire = _check_model(model, tire_model)
+    design_arr = np.array(params.design if design is None else check_design(design))
+    ratio = dt_out / STEP
+    every = int(round(ratio))
+    if every < 1 or abs(ratio - every) > 1e-9 * ratio:
+        raise ValueError(f'dt_out must be a positive multiple of the integrator step '
+                         f'{STEP:g} s, got {dt_out!r}')
+    p = params if design is None else params.with_design(design_arr)
+    prob = _problem(p, model, initial_displacement(p, model))
+    n = prob.structure.n
+    rows = prob.nsteps // every + 1
+    rec = np.full((rows, core.N_REC_FIXED + 3 * n), np.nan)
+    metrics = np.empty(core.N_METRICS)
+    status = core.drop_one(*prob.arrays, pack_parameters(p), _TIRE_CODES[tire], STEP,
+                           prob.nsteps, False, every, rec, metrics)
+    ok = status == core.OK
+    u = rec[:, core.N_REC_FIXED:core.N_REC_FIXED + n]
+    v = rec[:, core.N_REC_FIXED + n:core.N_REC_FIXED + 2 * n]
+    a = rec[:, core.N_REC_FIXED + 2 * n:]
+    nodal_u = u if n == 8 else u[:, [0, 0, 0, 0, 1, 1, 1, 1]]
+    nodal_v = v if n == 8 else v[:, [0, 0, 0, 0, 1, 1, 1, 1]]
+    nodal_stress, avg1, avg2 = rod_stresses(p, model, u, a, rec[:, core.R_FS])
+    objectives = _objectives(metrics) if ok else np.full(4, np.nan)
+    metric_values = {name: float(metrics[i]) if ok else math.nan
+                     for name, i in _METRIC_INDEX.items()}
+    return DropResult(
+        t=rec[:, core.R_T] if ok else np.arange(rows) * dt_out,
+        fuselage_displacement=u[:, 0], fuselage_velocity=v[:, 0], fuselage_acceleration=a[:, 0],
+        stroke=rec[:, core.R_S], stroke_rate=rec[:, core.R_SD], strut_force=rec[:, core.R_FS],
+        air_force=rec[:, core.R_FA], oil_force=rec[:, core.R_FL],
+        friction_force=rec[:, core.R_FF], tire_deflection=rec[:, core.R_D],
+        tire_deflection_rate=rec[:, core.R_DD], tire_force=rec[:, core.R_FT],
+        tire_mode=np.nan_to_num(rec[:, core.R_MODE]).astype(np.int8),
+        tire_law=np.nan_to_num(rec[:, core.R_LAW]).astype(np.int8),
+        nodal_displacement=nodal_u, nodal_velocity=nodal_v, nodal_stress=nodal_stress,
+        avg_stress_rod1=avg1, avg_stress_rod2=avg2, objectives=objectives,
+        metrics=metric_values, ok=bool(ok), bottomed=status == core.BOTTOMED,
+        error=_error_text(status, metrics), design=design_arr, model=model, tire_model=tire,
+        law_switches=int(metrics[core.M_LAW_SWITCHES]))
+
+
+def evaluate_designs(params: GearParams, designs: Any, model: str = 'flexible',
+                     tire_model: str | None = None) -> Evaluation:
+    """Full drops of a batch of designs (B, 4) in parallel; objectives and metrics only.
+
+    A design that is malformed, bottoms out, diverges or goes non-finite gets ok=False,
+    NaN objectives and metrics and a reason in errors; the rest of the batch is unaffected.
+    """
+    tire = _check_model(model, tire_model)
+    input_errors = validate_designs(designs, bounded=False)
+    count = len(input_errors)
+    batch = np.full((count, 4), np.nan)
+    if count == 1 and not input_errors[0] and np.ndim(designs) == 1:
+        batch[0] = np.asarray(designs, dtype=float)     # one design given as a flat row
+    else:
+        for i, (row, err) in enumerate(zip(designs, input_errors)):
+            if not err:
+                batch[i] = np.asarray(row, dtype=float)
+    valid = np.array([not err for err in input_errors], dtype=bool)
+    metrics = np.full((count, core.N_METRICS), np.nan)
+    status = np.full(count, -1, dtype=np.int64)
+    if valid.any():
+        idx = np.flatnonzero(valid)
+        sub_metrics = np.empty((idx.size, core.N_METRICS))
+        sub_status = np.empty(idx.size, dtype=np.int64)
+        _run_batch(params, model, batch[idx], tire, sub_metrics, sub_status)
+        metrics[idx] = sub_metrics
+        status[idx] = sub_status
+    ok = status == core.OK
+    errors = [input_errors[i] if not valid[i] else _error_text(int(status[i]), metrics[i])
+              for i in range(count)]
+    objectives = np.full((count, 4), np.nan)
+    metric_arrays = {name: np.full(count, np.nan) for name in METRIC_NAMES}
+    for i in np.flatnonzero(ok):
+        objectives[i] = _objectives(metrics[i])
+        for name, j in _METRIC_INDEX.items():
+            metric_arrays[name][i] = metrics[i, j]
+    return Evaluation(objectives=objectives, ok=ok, errors=errors, metrics=metric_arrays,
+                      bottomed=status == core.BOTTOMED, designs=batch, model=model,
+                      tire_model=tire)
+
+
+def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
+               metrics: np.ndarray, status: np.ndarray) -> None:
+    """drop_batch on designs (B, 4): one structure, per-design parameters and u(0) (s0)."""
+    prob = _problem(p, model, initial_displacement(p, model))
+    rows = _design_rows(p, designs)
+    n = prob.structure.n
+    u_inits = np.zeros((designs.shape[0], n))
+    u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
+    core.drop_batch(*prob.arrays[:-1], u_inits, rows, _TIRE_CODES[tire], STEP, prob.nsteps,
+                    True, metrics, status)
