@@ -30,8 +30,8 @@ class ScmConfig:
     batch_size: int = 1024                   # cells per evaluation batch
     knee_c: float = 100.0                    # knee set: Delta = ||r_max - r_min|| / c
     knee_k: int = 15                         # knee set: at least k points
-    model: str = 'flexible'                  # 'flexible' or 'conventional'
-    tire_model: str = 'hybrid'               # tire law passed to the gear model
+    model: str = 'flexible'                  # 'flexible' or 'two_mass' (conventional)
+    tire_model: str = 'hybrid'               # 'linear', 'hertz' or 'hybrid' tire law
     gear_config: str | None = None           # gear parameter YAML; None = packaged default
     gas_volume: float = 6.5e-3               # [m^3] V0 during optimisation (Table 3)
 
@@ -49,7 +49,10 @@ class ScmConfig:
 _POSITIVE = {'subdivide', 'fd_step', 'armijo_beta', 'batch_size', 'knee_c', 'knee_k',
              'gas_volume'}
 _NON_NEGATIVE = {'levels', 'max_expansions'}
-_CHOICES = {'fd_scheme': ('central', 'forward'), 'model': ('flexible', 'conventional')}
+# The gear names mirror lg_ros.model (MODELS, TIRE_MODELS); lg_ros.scm must not import it,
+# and tests/scm/test_gear_problem.py checks that the two lists agree.
+_CHOICES = {'fd_scheme': ('central', 'forward'), 'model': ('flexible', 'two_mass'),
+            'tire_model': ('linear', 'hertz', 'hybrid')}
 
 
 def _check(name: str, value: Any, where: str) -> Any:
@@ -116,7 +119,11 @@ def load_scm_config(path: str | Path | None = None,
     values: dict[str, Any] = {}
     if path is not None:
         path = Path(path)
-        doc = _mapping(_parse(path.read_text(), str(path)), str(path))
+        try:
+            text = path.read_text(encoding='utf-8')
+        except UnicodeDecodeError as exc:
+            raise ConfigError(f'{path}: not UTF-8 text ({exc.reason} at byte {exc.start})') from exc
+        doc = _mapping(_parse(text, str(path)), str(path))
         if isinstance(doc.get('gear_config'), str):
             doc['gear_config'] = str((path.parent / doc['gear_config']).resolve())
         values.update(doc)

@@ -1,0 +1,57 @@
+import numpy as np
+import pytest
+
+from lg_ros.scm import averaged_hausdorff, knee_set, non_dominated
+
+
+def _brute(F):
+    le = np.all(F[None] <= F[:, None], 2)
+    lt = np.any(F[None] < F[:, None], 2)
+    return np.flatnonzero(~np.any(le & lt, 1))
+
+
+@pytest.mark.parametrize('n,m', [(600, 2), (700, 3), (900, 4)])
+def test_non_dominated_matches_brute_force(n, m):
+    rng = np.random.default_rng(n)
+    F = rng.random((n, m))
+    F[::7] = F[::7].round(1)      # ties
+    F[::11] = F[3]                # duplicates
+    np.testing.assert_array_equal(non_dominated(F), _brute(F))
+
+
+def test_failed_rows_are_never_pareto_and_dominate_nothing():
+    F = np.array([[0.0, 0.0], [1.0, 2.0], [2.0, 1.0], [np.nan, 0.0]])
+    ok = np.array([False, True, True, True])
+    np.testing.assert_array_equal(non_dominated(F, ok), [1, 2])
+
+
+def test_knee_set_on_a_hand_made_front():
+    # a quarter circle front, plus points near the ideal point r_min = (0, 0)
+    t = np.linspace(0, np.pi / 2, 101)
+    F = np.c_[1 - np.cos(t), 1 - np.sin(t)]   # concave towards the ideal point: knee near the middle
+    # r_min = (0,0), r_max = (1,1), Delta = sqrt(2)/100
+    dist = np.linalg.norm(F, axis=1)
+    delta = np.sqrt(2) / 100
+    idx = knee_set(F, c=100, k=5)
+    j = int(np.ceil(np.sort(dist)[4] / delta))
+    np.testing.assert_array_equal(idx, np.flatnonzero(dist <= j * delta))
+    assert len(idx) >= 5 and np.count_nonzero(dist <= (j - 1) * delta) < 5
+    assert set(idx) >= {49, 50, 51}          # the knee of this front is at t = pi/4
+
+
+def test_knee_set_small_fronts_and_exact_rings():
+    F = np.array([[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_array_equal(knee_set(F, k=15), [0, 1])
+    # points at exactly 1, 2, 3 Delta from r_min: k = 2 needs j = 2
+    G = np.array([[0.0, 100.0], [100.0, 0.0], [1.0, 0.0], [0.0, 2.0], [3.0, 0.0]])
+    delta = np.linalg.norm([100.0, 100.0]) / 100
+    G[2:] *= delta
+    np.testing.assert_array_equal(knee_set(G, c=100, k=2), [2, 3])
+
+
+def test_averaged_hausdorff():
+    A = np.array([[0.0, 0.0], [1.0, 0.0]])
+    R = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    # GD_2 = 0; IGD_2 = sqrt((0 + 0 + 1) / 3)
+    assert averaged_hausdorff(A, R) == pytest.approx(np.sqrt(1 / 3))
+    assert averaged_hausdorff(R, R) == 0.0
