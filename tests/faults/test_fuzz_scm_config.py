@@ -62,6 +62,7 @@ def assert_sane(config: ScmConfig) -> None:
     for name in ('subdivide', 'batch_size', 'knee_k'):
         assert getattr(config, name) >= 1
     assert config.fd_scheme in ('central', 'forward')
+    assert config.tire_model in TIRE_LAWS, f'unknown tire law {config.tire_model!r} accepted'
 
 
 @fuzz_settings(200)
@@ -105,14 +106,12 @@ def test_malformed_yaml(text) -> None:
             assert_sane(call())
 
 
-@pytest.mark.xfail(strict=True, reason='issue 3: tire_model is not checked against the tire laws')
 @pytest.mark.parametrize('tire', ['Hybrid', 'foo', ''])
 def test_unknown_tire_law_is_refused(tire: str) -> None:
     assert one_line_config_error(lambda: load_scm_config(None, {'tire_model': tire}),
                                  'tire_model') is not None
 
 
-@pytest.mark.xfail(strict=True, reason='issue 3: UnicodeDecodeError escapes the loader')
 def test_undecodable_file_is_a_config_error(tmp_path: Path) -> None:
     path = tmp_path / 'binary.yaml'
     path.write_bytes(b'levels: 1\n\xff\xfe\x80\n')
