@@ -1,0 +1,14 @@
+"""ROS 2 nodes of lg_ros: thin adapters over `lg_ros.model` and `lg_ros.scm`.
+
+- `simulator_node`: serves `~/evaluate` and `~/run_drop`, publishes the gear topics.
+- `optimiser_node`: runs SCM behind the `Optimise` action, evaluating over the service.
+- `recorder_node`: writes every `/landing_gear/**` topic and `/clock` to an MCAP bag.
+
+The shared modules are small and have one job each: `qos` (profiles), `timeline` (the
+run's simulated time axis), `conversions` (messages <-> numpy), `evaluation_client`
+(sharded batch evaluation over one or more simulators) and `runner` (init, spin, clean
+shutdown on SIGINT/SIGTERM).
+"""
+from lg_ros.paths import ensure_ament_prefix
+
+ensure_ament_prefix()  # before any node module imports rclpy, which needs the ament index

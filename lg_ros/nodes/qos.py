@@ -1,0 +1,78 @@
+"""QoS profiles of the lg_ros topics, and their translation into rosbags' QoS records.
+
+Gear time series and DropResults are reliable with a history deep enough for several
+whole drops (5001 samples at 1 kHz each). The simulator also waits for acknowledgement
+before its unacknowledged backlog could outgrow that history, so no sample is lost on the
+way to a recorder. Results that late joiners need (the Pareto set, the run config) are
+latched: reliable and transient-local.
+"""
+from __future__ import annotations
+
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+SERIES_DEPTH = 20_000   # [messages] four 5 s drops at 1 kHz
+
+
+def series_qos(depth: int = SERIES_DEPTH) -> QoSProfile:
+    """Gear time series, DropResults and progress: reliable, volatile, deep history."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def latched_qos() -> QoSProfile:
+    """The last value for late joiners (Pareto set, run config): transient-local."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def clock_qos() -> QoSProfile:
+    """/clock as rclpy's time source subscribes to it (reliable is compatible with both)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def recording_qos(offered: list[QoSProfile]) -> QoSProfile:
+    """A subscription that matches every offered profile and keeps every sample.
+
+    Reliability and durability are the strongest that all publishers offer (a stronger
+    request would not match). History is KEEP_ALL whatever the publishers keep: a full
+    reader cache then withholds acknowledgements instead of dropping samples.
+    """
+    reliable = bool(offered) and all(
+        q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
+    latched = bool(offered) and all(
+        q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_ALL,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def to_rosbags_qos(profile: QoSProfile):
+    """rosbags' `Qos` record of an rclpy profile (the enums share their integer values)."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+
+    def qos_time(duration: Duration) -> QosTime:
+        sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+        return QosTime(sec, nsec)
+
+    return Qos(
+        history=QosHistory(int(profile.history)),
+        depth=int(profile.depth),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=qos_time(profile.deadline),
+        lifespan=qos_time(profile.lifespan),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=qos_time(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
+    )
+
+
+__all__ = ['SERIES_DEPTH', 'clock_qos', 'latched_qos', 'recording_qos', 'series_qos',
+           'to_rosbags_qos']

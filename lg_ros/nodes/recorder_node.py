@@ -1,0 +1,186 @@
+"""recorder_node: record the run's topics into a rosbag2 directory (metadata.yaml + .mcap).
+
+Topics are discovered while the run goes on and subscribed to raw, with a QoS that
+matches what their publishers offer; the offered profiles go into each MCAP channel.
+The log time of a message is its header stamp (simulated time, read straight from the
+CDR bytes), or for messages without a header the node's receive time (sim time when
+`use_sim_time` is set). SIGINT/SIGTERM drain what is still in flight, then close the
+bag with its index and summary; a periodic flush bounds what a SIGKILL can cost.
+"""
+from __future__ import annotations
+
+import re
+import struct
+import time
+from datetime import datetime
+from pathlib import Path
+
+from rclpy.node import Node
+
+from lg_ros.errors import ConfigError
+from lg_ros.nodes.bag_types import (UnknownTypeError, ensure_type, has_leading_stamp,
+                                    kilted_typestore, message_class)
+from lg_ros.nodes.qos import recording_qos, to_rosbags_qos
+from lg_ros.nodes.runner import run_node
+
+_STAMP = {0: struct.Struct('>iI'), 1: struct.Struct('<iI')}  # encapsulation byte 1: 0 BE, 1 LE
+
+
+def default_run_name() -> str:
+    return datetime.now().strftime('run-%Y%m%d-%H%M%S')
+
+
+def topic_pattern(pattern: str, namespace: str) -> re.Pattern:
+    """A topic glob as a regex: '**' spans levels, '*' one level; relative = in namespace."""
+    if not pattern.startswith('/'):
+        pattern = f'{namespace.rstrip("/")}/{pattern}'
+    regex = ''.join('.*' if part == '**' else '[^/]*' if part == '*' else re.escape(part)
+                    for part in re.split(r'(\*\*|\*)', pattern))
+    return re.compile(f'^{regex}$')
+
+
+def stamp_ns(data: bytes) -> int:
+    """The leading Time (header.stamp or Clock.clock) of a CDR message, in ns."""
+    sec, nanosec = _STAMP[data[1] & 1].unpack_from(data, 4)
+    return max(0, sec * 1_000_000_000 + nanosec)
+
+
+class RecorderNode(Node):
+
+    def __init__(self) -> None:
+        super().__init__('recorder', namespace='/landing_gear')
+        self.declare_parameters('', [
+            ('run_name', ''),                   # bag directory name; '' = run-<date-time>
+            ('bags_dir', 'bags'),               # parent directory of the run bags
+            ('output_dir', ''),                 # explicit bag directory; overrides the two above
+            ('topics', ['**', '/clock']),       # globs; relative ones are in the node namespace
+            ('include_hidden', False),          # record hidden topics (action internals)
+            ('discovery_period', 0.5),          # [s] how often new topics are looked for
+            ('flush_interval', 1.0),            # [s] chunk flush period: SIGKILL loses at most this
+            ('drain_idle', 0.5),                # [s] on stop: drain until quiet this long
+            ('drain_timeout', 30.0),            # [s] on stop: drain at most this long
+        ])
+        p = {name: self.get_parameter(name).value for name in (
+            'run_name', 'bags_dir', 'output_dir', 'topics', 'include_hidden',
+            'discovery_period', 'flush_interval', 'drain_idle', 'drain_timeout')}
+        self.run_name = p['run_name'] or default_run_name()
+        self.path = Path(p['output_dir'] or Path(p['bags_dir']) / self.run_name)
+        self.patterns = [topic_pattern(t, self.get_namespace()) for t in p['topics']]
+        self.include_hidden = bool(p['include_hidden'])
+        self.drain_idle = float(p['drain_idle'])
+        self.drain_timeout = float(p['drain_timeout'])
+        self.writer = self._open_writer(self.path)
+        self.typestore = kilted_typestore()
+        self.subscriptions_by_topic: dict[str, object] = {}
+        self.skipped: set[str] = set()
+        self.counts: dict[str, int] = {}
+        self.last_receive = time.monotonic()
+        self.create_timer(float(p['discovery_period']), self.discover)
+        if p['flush_interval'] > 0:
+            self.create_timer(float(p['flush_interval']), self.flush)
+        self.get_logger().info(f'recording {", ".join(p["topics"])} to {self.path}')
+        self.discover()
+
+    def _open_writer(self, path: Path):
+        from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+        if path.exists():
+            raise ConfigError(f'bag directory {path} exists already; refusing to overwrite it '
+                              '(choose another run_name or output_dir)')
+        parent = path.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+            writer.set_custom_data('lg_ros.run_name', self.run_name)
+            writer.open()
+        except (OSError, WriterError) as exc:
+            raise ConfigError(f'cannot create bag {path}: {exc}') from None
+        return writer
+
+    def _wanted(self, topic: str) -> bool:
+        if not self.include_hidden and any(part.startswith('_') for part in topic.split('/')):
+            return False
+        return any(p.match(topic) for p in self.patterns)
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher and is not recorded yet."""
+        if self.writer is None:
+            return
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or topic in self.skipped:
+                continue
+            if not self._wanted(topic):
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue  # a subscription alone: nothing to record, and no QoS to match yet
+            if len(types) != 1:
+                self._skip(topic, f'it has several types {types}')
+                continue
+            self._subscribe(topic, types[0], publishers)
+
+    def _subscribe(self, topic: str, msgtype: str, publishers: list) -> None:
+        try:
+            ensure_type(self.typestore, msgtype)
+            msg_class = message_class(msgtype)
+        except (UnknownTypeError, ImportError, AttributeError) as exc:
+            self._skip(topic, str(exc))
+            return
+        offered = [info.qos_profile for info in publishers]
+        type_hash = _rihs01(publishers[0]) or self.typestore.hash_rihs01(msgtype)
+        msgdef, _ = self.typestore.generate_msgdef(msgtype, ros_version=2)
+        connection = self.writer.add_connection(
+            topic, msgtype, msgdef=msgdef, rihs01=type_hash,
+            offered_qos_profiles=[to_rosbags_qos(q) for q in offered])
+        stamped = has_leading_stamp(self.typestore, msgtype)
+        self.counts[topic] = 0
+
+        def record(data: bytes) -> None:
+            if self.writer is None:
+                return
+            log_time = stamp_ns(data) if stamped else self.get_clock().now().nanoseconds
+            self.writer.write(connection, log_time, data)
+            self.counts[topic] += 1
+            self.last_receive = time.monotonic()
+
+        self.subscriptions_by_topic[topic] = self.create_subscription(
+            msg_class, topic, record, recording_qos(offered), raw=True)
+        self.get_logger().info(f'recording {topic} [{msgtype}]')
+
+    def _skip(self, topic: str, why: str) -> None:
+        self.skipped.add(topic)
+        self.get_logger().warning(f'not recording {topic}: {why}')
+
+    def flush(self) -> None:
+        if self.writer is not None:
+            from lg_ros.bagtools import flush_writer
+            flush_writer(self.writer)
+
+    def on_shutdown(self, executor) -> None:
+        """Take what is still queued (until quiet for drain_idle), then close the bag."""
+        deadline = time.monotonic() + self.drain_timeout
+        self.last_receive = time.monotonic()
+        while (time.monotonic() - self.last_receive < self.drain_idle
+               and time.monotonic() < deadline):
+            executor.spin_once(timeout_sec=0.05)
+        writer, self.writer = self.writer, None
+        writer.close()
+        total = sum(self.counts.values())
+        self.get_logger().info(f'closed {self.path}: {total} messages on '
+                               f'{len(self.counts)} topics')
+
+
+def _rihs01(info) -> str | None:
+    """The publisher's RIHS01 type hash as rosbag2 writes it, if the middleware reports one."""
+    type_hash = getattr(info, 'topic_type_hash', None)
+    value = bytes(getattr(type_hash, 'value', b'') or b'')
+    if getattr(type_hash, 'version', 0) != 1 or not any(value):
+        return None
+    return 'RIHS01_' + value.hex()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(RecorderNode, args, executor='events', name='recorder_node')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,67 @@
+"""Start one node, spin it until SIGINT/SIGTERM, and shut it down in the right order.
+
+rclpy's own signal handler shuts the context down at once, so a node could neither drain
+its queues nor wait for its last samples to be acknowledged. Here the signal only sets a
+flag; the node's `on_shutdown()` then runs with the context still alive, the executor is
+shut down (and its threads joined) and only then is rclpy shut down.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+from collections.abc import Callable, Sequence
+
+from lg_ros.errors import LgError
+from lg_ros.paths import ensure_ament_prefix
+
+
+def make_executor(kind: str):
+    """'single', 'multi' (thread pool, for blocking callbacks) or 'events' (fast intake)."""
+    import rclpy.executors
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    if kind == 'multi':
+        return rclpy.executors.MultiThreadedExecutor(num_threads=4)
+    return rclpy.executors.SingleThreadedExecutor()
+
+
+def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None, *,
+             executor: str = 'single', name: str = 'node') -> int:
+    """Run `make_node()` until a signal or `node.finished`; return the process exit code.
+
+    The node may define `on_shutdown()` (called before the executor stops), `finished`
+    (True ends the spin) and `exit_code`. An LgError while building the node is a one-line
+    error with exit code 2, before anything is recorded or served.
+    """
+    ensure_ament_prefix()
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    stop = threading.Event()
+    rclpy.init(args=list(sys.argv if args is None else args),
+               signal_handler_options=SignalHandlerOptions.NO)
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, lambda *_: stop.set())
+    node = None
+    ex = None
+    try:
+        try:
+            node = make_node()
+        except LgError as exc:
+            print(f'{name}: error: {exc}', file=sys.stderr)
+            return 2
+        ex = make_executor(executor)
+        ex.add_node(node)
+        while not stop.is_set() and rclpy.ok() and not getattr(node, 'finished', False):
+            ex.spin_once(timeout_sec=0.1)
+        if hasattr(node, 'on_shutdown'):
+            node.on_shutdown(ex)
+        return int(getattr(node, 'exit_code', 0))
+    finally:
+        if ex is not None:
+            ex.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

@@ -1,0 +1,309 @@
+"""simulator_node: drop tests on request, over ROS 2.
+
+Serves `~/evaluate` (EvaluateDesigns: a batch through `lg_ros.model.evaluate_designs`, one
+DropResult published per design) and `~/run_drop` (RunDrop: one `simulate_drop`; with
+publish=true its time series goes out on gear_state, tire_force and strut_stress, one
+message per sample, then its DropResult). Stamps are simulated time on the run's timeline
+(see `timeline`), and /clock follows it. A bad request gets an error per design; nothing
+in a request can stop the node serving.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from lg_interfaces.msg import DropResult, GearState, StrutStress, TireForce
+from lg_interfaces.srv import EvaluateDesigns, RunDrop
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from lg_ros.errors import ConfigError
+from lg_ros.model import (METRIC_NAMES, MODELS, PARAM_NAMES, STEP, TIRE_MODELS, evaluate_designs,
+                          gear_params_from_dict, load_gear_params, simulate_drop,
+                          validate_designs)
+from lg_ros.nodes.acked import AckedPublisher
+from lg_ros.nodes.conversions import drop_result_msg, series_messages
+from lg_ros.nodes.qos import SERIES_DEPTH, clock_qos, series_qos
+from lg_ros.nodes.runner import run_node
+from lg_ros.nodes.timeline import Timeline, time_msg
+
+SERIES_TOPICS = {'gear_state': GearState, 'tire_force': TireForce, 'strut_stress': StrutStress}
+
+
+class SimulatorNode(Node):
+
+    def __init__(self) -> None:
+        super().__init__('simulator', namespace='/landing_gear')
+        # Gear parameters (MODEL.md §8): defaults are the packaged gear.yaml, so the node
+        # runs without a params file; --params-file config/gear.yaml overrides them. Their
+        # type is checked by gear_params_from_dict, which says what to write instead.
+        baseline = load_gear_params().to_dict()
+        loose = ParameterDescriptor(dynamic_typing=True)
+        self.declare_parameters('', [(name, baseline[name], loose) for name in PARAM_NAMES])
+        self.declare_parameters('', [
+            ('publish_rate_hz', 1000.0),     # [Hz] output samples per simulated second
+            ('real_time_factor', 0.0),       # [-] 0 = as fast as possible, 1 = wall clock
+            ('model', 'flexible'),           # default when a request leaves it empty
+            ('tire_model', 'hybrid'),        # default when a request leaves it empty
+            ('drop_gap', 1.0),               # [s] simulated time between consecutive drops
+            ('publish_clock', True),         # publish /clock along the timeline
+            ('clock_period', 0.01),          # [s] /clock spacing during a published drop
+            ('queue_depth', SERIES_DEPTH),   # [messages] history of each reliable topic
+            ('ack_timeout', 60.0),           # [s] wait for readers to acknowledge a backlog
+            ('max_request_designs', 100_000),  # designs per evaluate request, at most
+            ('min_subscribers', 0),          # wait for this many readers (a recorder) per topic
+            ('subscriber_timeout', 10.0),    # [s] ... for at most this long, then publish anyway
+            ('foxglove_port', 0),            # live view over Foxglove WebSocket; 0 = off
+            ('foxglove_host', '127.0.0.1'),  # its bind address (the server has no auth)
+        ])
+        value = lambda name: self.get_parameter(name).value  # noqa: E731
+        self.gear = gear_params_from_dict({name: value(name) for name in PARAM_NAMES},
+                                          source=f'{self.get_fully_qualified_name()} parameters')
+        rate = float(value('publish_rate_hz'))
+        self.dt_out = 1.0 / rate if rate > 0 else math.nan
+        self.real_time_factor = float(value('real_time_factor'))
+        self.default_model = str(value('model'))
+        self.default_tire = str(value('tire_model'))
+        self.publish_clock = bool(value('publish_clock'))
+        self.clock_every = max(1, round(float(value('clock_period')) * rate))
+        self.max_request_designs = int(value('max_request_designs'))
+        self.min_subscribers = int(value('min_subscribers'))
+        self.subscriber_timeout = float(value('subscriber_timeout'))
+        self._check_settings()
+        self.timeline = Timeline(self.gear.Tf, float(value('drop_gap')))
+        self.next_drop_id = 0
+        self.latest_clock_ns = -1     # newest /clock seen from any simulator (kept monotonic)
+
+        depth, ack_timeout = int(value('queue_depth')), float(value('ack_timeout'))
+        self.series = {name: AckedPublisher(self, msg_type, name, series_qos(depth), ack_timeout)
+                       for name, msg_type in SERIES_TOPICS.items()}
+        self.results = AckedPublisher(self, DropResult, 'drop_result', series_qos(depth),
+                                      ack_timeout)
+        if self.publish_clock:
+            self.clock_pub = self.create_publisher(Clock, '/clock', clock_qos())
+            self.create_subscription(Clock, '/clock', self._on_clock, clock_qos())
+        self.live = self._start_live_view(int(value('foxglove_port')), str(value('foxglove_host')))
+        self.create_service(EvaluateDesigns, '~/evaluate', self.evaluate)
+        self.create_service(RunDrop, '~/run_drop', self.run_drop)
+        self._warm_up()
+        self.get_logger().info(
+            f'serving {self.get_fully_qualified_name()}/evaluate and /run_drop '
+            f'(defaults {self.default_model}/{self.default_tire}, {rate:g} Hz output)')
+
+    def _check_settings(self) -> None:
+        if not math.isfinite(self.dt_out):
+            raise ConfigError('publish_rate_hz must be > 0')
+        if self.default_model not in MODELS:
+            raise ConfigError(f'model must be one of {", ".join(MODELS)}, '
+                              f'got {self.default_model!r}')
+        if self.default_tire not in TIRE_MODELS:
+            raise ConfigError(f'tire_model must be one of {", ".join(TIRE_MODELS)}, '
+                              f'got {self.default_tire!r}')
+        if not self.real_time_factor >= 0:
+            raise ConfigError('real_time_factor must be >= 0 (0 = as fast as possible)')
+        ratio = self.dt_out / STEP
+        if round(ratio) < 1 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ConfigError(f'publish_rate_hz gives an output step {self.dt_out:g} s that '
+                              f'is not a multiple of the integrator step {STEP:g} s')
+
+    def _warm_up(self) -> None:
+        """Compile (or load from numba's cache) both code paths before the first request."""
+        started = time.perf_counter()
+        simulate_drop(self.gear, model=self.default_model, tire_model=self.default_tire,
+                      dt_out=self.dt_out)
+        evaluate_designs(self.gear, np.array([self.gear.design]), self.default_model,
+                         self.default_tire)
+        self.get_logger().info(f'model ready in {time.perf_counter() - started:.1f} s')
+
+    def _start_live_view(self, port: int, host: str):
+        """Issue 5's hook: mirror the published topics to a Foxglove WebSocket server."""
+        if port == 0:
+            return None
+        from lg_ros.live import LiveServer
+        live = LiveServer(port, host=host, name=self.get_fully_qualified_name())
+        for publisher, msg_type in [*((p, SERIES_TOPICS[n]) for n, p in self.series.items()),
+                                    (self.results, DropResult)]:
+            live.advertise(publisher.topic, _msgtype(msg_type))
+        self.get_logger().info(f'Foxglove live view on ws://{host}:{live.port}')
+        return live
+
+    # -- request parsing ----------------------------------------------------------------
+    def _resolve(self, model: str, tire_model: str) -> tuple[str, str, str]:
+        """(model, tire, error) with empty strings meaning the node's defaults."""
+        model = model or self.default_model
+        tire = tire_model or self.default_tire
+        if model not in MODELS:
+            return model, tire, f'unknown model {model!r}; expected one of {", ".join(MODELS)}'
+        if tire not in TIRE_MODELS:
+            return model, tire, (f'unknown tire_model {tire!r}; expected one of '
+                                 f'{", ".join(TIRE_MODELS)}')
+        return model, tire, ''
+
+    def _take_ids(self, count: int, requested) -> list[int]:
+        """Drop ids for `count` drops: the requested ones, else the node's own counter."""
+        ids = [int(i) for i in requested] if len(requested) else list(
+            range(self.next_drop_id, self.next_drop_id + count))
+        if ids:
+            self.next_drop_id = max(self.next_drop_id, max(ids) + 1)
+        return ids
+
+    # -- services -----------------------------------------------------------------------
+    def evaluate(self, request, response):
+        n = int(request.n_designs)
+        rows = min(n, self.max_request_designs)
+        flat = np.asarray(request.designs, dtype=float)
+        model, tire, error = self._resolve(request.model, request.tire_model)
+        if n > self.max_request_designs:
+            error = f'n_designs = {n} exceeds max_request_designs = {self.max_request_designs}'
+        elif flat.size != 4 * n:
+            error = f'designs has {flat.size} values, expected 4 * n_designs = {4 * n}'
+        elif len(request.drop_ids) not in (0, n):
+            error = f'drop_ids has {len(request.drop_ids)} values, expected 0 or {n}'
+        designs = flat.reshape(n, 4) if not error else np.full((rows, 4), np.nan)
+        errors = [error] * rows if error else validate_designs(designs)
+        objectives = np.full((rows, 4), np.nan)
+        metrics = {name: np.full(rows, np.nan) for name in METRIC_NAMES}
+        ok = np.zeros(rows, dtype=bool)
+        bottomed = np.zeros(rows, dtype=bool)
+        valid = np.flatnonzero([not e for e in errors])
+        if valid.size:
+            try:
+                evaluation = evaluate_designs(self.gear, designs[valid], model, tire)
+            except Exception as exc:  # noqa: BLE001 - a bug in one batch must not stop serving
+                self.get_logger().error(f'evaluate_designs failed: {exc!r}')
+                for i in valid:
+                    errors[i] = f'simulation failed: {exc}'
+            else:
+                objectives[valid] = evaluation.objectives
+                ok[valid] = evaluation.ok
+                bottomed[valid] = evaluation.bottomed
+                for name in METRIC_NAMES:
+                    metrics[name][valid] = evaluation.metrics[name]
+                for i, err in zip(valid, evaluation.errors):
+                    errors[i] = err
+        ids = self._take_ids(rows, request.drop_ids if not error else [])
+        self.results.reserve(rows)
+        for i in range(rows):
+            self._publish_result(drop_result_msg(
+                drop_id=ids[i], stamp_ns=self.timeline.end_ns(ids[i]), model=model,
+                tire_model=tire, design=designs[i], objectives=objectives[i],
+                metrics={name: metrics[name][i] for name in METRIC_NAMES}, ok=ok[i],
+                bottomed=bottomed[i], error=errors[i]))
+        if rows:
+            self._tick(self.timeline.end_ns(max(ids)))
+        response.objectives = objectives.ravel()
+        response.ok = ok.tolist()
+        response.error = errors
+        response.metric_names = list(METRIC_NAMES)
+        response.metrics = np.column_stack([metrics[name] for name in METRIC_NAMES]).ravel() \
+            if rows else []
+        return response
+
+    def run_drop(self, request, response):
+        model, tire, error = self._resolve(request.model, request.tire_model)
+        design = np.asarray(request.design, dtype=float)
+        if not error:
+            if design.size == 0:
+                design = np.asarray(self.gear.design, dtype=float)
+            error = validate_designs(design.reshape(1, -1))[0]
+        drop_id = self._take_ids(1, [request.drop_id] if request.drop_id >= 0 else [])[0]
+        start_ns = self.timeline.start_ns(drop_id)
+        result = None
+        if not error:
+            try:
+                result = simulate_drop(self.gear, design=design, model=model, tire_model=tire,
+                                       dt_out=self.dt_out)
+            except Exception as exc:  # noqa: BLE001
+                self.get_logger().error(f'simulate_drop failed: {exc!r}')
+                error = f'simulation failed: {exc}'
+        if result is not None and request.publish:
+            self._publish_series(result, drop_id, start_ns)
+        msg = drop_result_msg(
+            drop_id=drop_id, stamp_ns=self.timeline.end_ns(drop_id), model=model,
+            tire_model=tire, design=design,
+            objectives=result.objectives if result is not None else [math.nan] * 4,
+            metrics=result.metrics if result is not None else {},
+            ok=result is not None and result.ok,
+            bottomed=result is not None and result.bottomed,
+            error=error if result is None else result.error)
+        self.results.reserve(1)
+        self._publish_result(msg)
+        self._tick(self.timeline.end_ns(drop_id))
+        response.result = msg
+        return response
+
+    # -- publishing ---------------------------------------------------------------------
+    def _publish_series(self, result, drop_id: int, start_ns: int) -> None:
+        samples = len(result.t)
+        for publisher in self.series.values():
+            self._wait_for_readers(publisher)
+            publisher.reserve(samples)
+        gear_pub, tire_pub, strut_pub = self.series.values()
+        live = self.live
+        wall_start = time.monotonic()
+        for i, (stamp_ns, gear, tire, strut) in enumerate(
+                series_messages(result, drop_id, start_ns)):
+            if self.real_time_factor > 0:
+                lag = wall_start + (stamp_ns - start_ns) * 1e-9 / self.real_time_factor \
+                    - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
+            gear_pub.publish(gear)
+            tire_pub.publish(tire)
+            strut_pub.publish(strut)
+            if live is not None:
+                for publisher, msg in ((gear_pub, gear), (tire_pub, tire), (strut_pub, strut)):
+                    live.log_message(publisher.topic, msg, stamp_ns)
+            if i % self.clock_every == 0:
+                self._tick(stamp_ns)
+
+    def _wait_for_readers(self, publisher: AckedPublisher) -> None:
+        """Samples sent before a reader is matched are lost to it: wait for min_subscribers."""
+        deadline = time.monotonic() + self.subscriber_timeout
+        while (publisher.publisher.get_subscription_count() < self.min_subscribers
+               and time.monotonic() < deadline):
+            time.sleep(0.01)
+        count = publisher.publisher.get_subscription_count()
+        if count < self.min_subscribers:
+            self.get_logger().warning(f'{publisher.topic}: {count} of {self.min_subscribers} '
+                                      'readers after subscriber_timeout; publishing anyway')
+
+    def _publish_result(self, msg) -> None:
+        if self.results.backlog == 0:
+            self._wait_for_readers(self.results)
+        self.results.publish(msg)
+        if self.live is not None:
+            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            self.live.log_message(self.results.topic, msg, ns)
+
+    def _tick(self, stamp_ns: int) -> None:
+        """Advance /clock, never backwards (other simulators of the run publish it too)."""
+        if self.publish_clock and stamp_ns > self.latest_clock_ns:
+            self.latest_clock_ns = stamp_ns
+            self.clock_pub.publish(Clock(clock=time_msg(stamp_ns)))
+
+    def _on_clock(self, msg: Clock) -> None:
+        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        self.latest_clock_ns = max(self.latest_clock_ns, ns)
+
+    def on_shutdown(self, executor) -> None:
+        """Hold the process until readers have every sample, so stopping loses nothing."""
+        for publisher in [*self.series.values(), self.results]:
+            publisher.wait_for_acks()
+        if self.live is not None:
+            self.live.close()
+
+
+def _msgtype(msg_type) -> str:
+    module = msg_type.__module__.split('.')
+    return f'{module[0]}/{module[1]}/{msg_type.__name__}'
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SimulatorNode, args, name='simulator_node')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

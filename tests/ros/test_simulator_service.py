@@ -1,0 +1,120 @@
+"""simulator_node's services against lg_ros.model in this process: same numbers, and bad
+requests answered with per-design errors while the node keeps serving."""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import Proc
+
+EVALUATE = '/landing_gear/simulator/evaluate'
+RUN_DROP = '/landing_gear/simulator/run_drop'
+
+
+@pytest.fixture(scope='module')
+def simulator(tmp_path_factory):
+    log = tmp_path_factory.mktemp('simulator') / 'simulator.log'
+    proc = Proc([sys.executable, '-m', 'lg_ros.nodes.simulator_node'], log)
+    yield proc
+    assert proc.stop() == 0, proc.output()
+
+
+@pytest.fixture(scope='module')
+def services(simulator, ros):
+    from lg_interfaces.srv import EvaluateDesigns, RunDrop
+    return ros.client(EvaluateDesigns, EVALUATE), ros.client(RunDrop, RUN_DROP)
+
+
+@pytest.fixture(scope='module')
+def gear():
+    from lg_ros.model import load_gear_params
+    return load_gear_params()
+
+
+def evaluate(ros, client, designs, **fields):
+    from lg_interfaces.srv import EvaluateDesigns
+    flat = np.asarray(designs, dtype=float).ravel().tolist()
+    fields.setdefault('n_designs', len(flat) // 4)
+    return ros.call(client, EvaluateDesigns.Request(designs=flat, **fields))
+
+
+def random_designs(n: int, seed: int) -> np.ndarray:
+    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER
+    return np.random.default_rng(seed).uniform(DESIGN_LOWER, DESIGN_UPPER, (n, 4))
+
+
+@pytest.mark.parametrize('n', [1, 64, 1000])
+def test_evaluate_matches_evaluate_designs(ros, services, gear, n):
+    from lg_ros.model import METRIC_NAMES, evaluate_designs
+    designs = random_designs(n, seed=n)
+    response = evaluate(ros, services[0], designs)
+    expected = evaluate_designs(gear, designs, 'flexible', 'hybrid')
+    assert len(response.ok) == n
+    np.testing.assert_array_equal(np.asarray(response.ok), expected.ok)
+    np.testing.assert_array_equal(np.reshape(response.objectives, (n, 4)), expected.objectives)
+    assert list(response.error) == expected.errors
+    assert list(response.metric_names) == list(METRIC_NAMES)
+    metrics = np.reshape(response.metrics, (n, len(METRIC_NAMES)))
+    for j, name in enumerate(METRIC_NAMES):
+        np.testing.assert_array_equal(metrics[:, j], expected.metrics[name])
+    assert expected.ok.any()  # the comparison covered real drops, not only failures
+
+
+def test_malformed_requests_get_per_design_errors(ros, services, gear):
+    from lg_ros.model import evaluate_designs
+    ev, _ = services
+    good = gear.design
+    nan = [math.nan, *good[1:]]
+    out_of_bounds = [9e6, *good[1:]]
+
+    wrong_length = evaluate(ros, ev, [1.0, 2.0, 3.0, 4.0, 5.0], n_designs=2)
+    assert list(wrong_length.ok) == [False, False]
+    assert all('expected 4 * n_designs = 8' in e for e in wrong_length.error)
+    assert np.isnan(wrong_length.objectives).all()
+
+    mixed = evaluate(ros, ev, [nan, good, out_of_bounds])
+    assert list(mixed.ok) == [False, True, False]
+    assert 'P0 = nan is not finite' in mixed.error[0]
+    assert mixed.error[1] == ''
+    assert 'outside' in mixed.error[2]
+    objectives = np.reshape(mixed.objectives, (3, 4))
+    assert np.isnan(objectives[[0, 2]]).all() and np.isfinite(objectives[1]).all()
+
+    for field, value in (('model', 'rigid'), ('tire_model', 'bias-ply')):
+        unknown = evaluate(ros, ev, [good], **{field: value})
+        assert list(unknown.ok) == [False] and repr(value) in unknown.error[0]
+
+    ids = evaluate(ros, ev, [good, good], drop_ids=[7])
+    assert list(ids.ok) == [False, False] and 'drop_ids has 1 values' in ids.error[0]
+
+    ping = evaluate(ros, ev, [])
+    assert list(ping.ok) == [] and list(ping.objectives) == []
+
+    # ... and the node still answers, correctly.
+    after = evaluate(ros, ev, [good])
+    np.testing.assert_array_equal(np.reshape(after.objectives, (1, 4)),
+                                  evaluate_designs(gear, [good]).objectives)
+
+
+def test_run_drop_empty_design_is_the_baseline(ros, services, gear):
+    from lg_interfaces.srv import RunDrop
+    from lg_ros.model import simulate_drop
+    _, run_drop = services
+    response = ros.call(run_drop, RunDrop.Request())
+    result = response.result
+    expected = simulate_drop(gear, design=gear.design, model='flexible', tire_model='hybrid')
+    assert result.ok and result.model == 'flexible' and result.tire_model == 'hybrid'
+    np.testing.assert_array_equal(result.design, np.asarray(gear.design))
+    np.testing.assert_array_equal(result.objectives, expected.objectives)
+    assert result.peak_tire_force == expected.metrics['peak_tire_force']
+
+    conventional = ros.call(run_drop, RunDrop.Request(model='two_mass', tire_model='linear'))
+    assert conventional.result.ok and conventional.result.model == 'two_mass'
+    assert conventional.result.drop_id != result.drop_id
+
+    bad = ros.call(run_drop, RunDrop.Request(design=[1.0, 2.0]))
+    assert not bad.result.ok and 'must have 4 values' in bad.result.error
+    assert np.isnan(bad.result.objectives).all()
