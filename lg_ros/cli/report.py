@@ -1,0 +1,43 @@
+"""`lg report <bag-dir>`: the paper's figures and the comparison tables from a run's bag.
+
+Exit codes: 0 complete report; 3 report written but incomplete (the bag lacks topics or
+drops; the warnings name them); 2 bad input (no bag, unreadable bag, bad --choose).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+INCOMPLETE = 3
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        'report', help='figures and report.md/report.html from a run bag',
+        description='Make the report of a run from its bag (rosbag2 directory) alone. '
+                    'Exit code 3 means the report was written but the bag lacked something.')
+    parser.add_argument('bag', type=Path, help='rosbag2 directory of the run (bags/<run-name>)')
+    parser.add_argument('--out', type=Path, default=None,
+                        help='output directory (default: out/reports/<bag-name>)')
+    parser.add_argument('--choose', default='F1', metavar='F1|F2|F3|F4|INDEX',
+                        help='the chosen optimum: the knee point with the lowest F1..F4, or a '
+                             'Pareto index from the knee table (default: F1)')
+    parser.add_argument('--run-missing', action=argparse.BooleanOptionalAction, default=True,
+                        help='simulate the conventional baseline drop if the bag lacks it, '
+                             'with the gear parameters recorded in the bag (default: on)')
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from lg_ros.report import build_report
+
+    bag = args.bag.resolve()
+    out = args.out if args.out is not None else Path('out') / 'reports' / bag.name
+    report = build_report(bag, out, choose=args.choose, run_missing=args.run_missing,
+                          log=lambda line: print(f'lg report: {line}', file=sys.stderr))
+    for warning in report.warnings:
+        print(f'lg report: warning: {warning}', file=sys.stderr)
+    print(f'report: {report.markdown}')
+    print(f'report: {report.html.resolve()}')
+    return 0 if report.complete else INCOMPLETE

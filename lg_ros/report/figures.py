@@ -1,0 +1,182 @@
+"""The report's figures (the paper's Figs. 3-8 and the SCM progress), drawn with matplotlib Agg.
+
+Every figure has a fixed size in pixels (FIGURES), so a reader or a test knows what to
+expect. Functions take plain arrays, not bags: they draw what they are given.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use('Agg')
+import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
+import numpy as np  # noqa: E402
+from matplotlib.colors import Normalize  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from lg_ros.report.analysis import OBJECTIVE_LABELS  # noqa: E402
+from lg_ros.report.bag import ParetoFront, Progress  # noqa: E402
+
+DPI = 100
+
+# Objective axes of the scatter matrices: F3 in MPa keeps the tick labels short.
+_AXIS_SCALE = np.array([1.0, 1.0, 1e-6, 1.0])
+_AXIS_LABELS = (OBJECTIVE_LABELS['F1'], OBJECTIVE_LABELS['F2'],
+                OBJECTIVE_LABELS['F3'].replace('[Pa]', '[MPa]'), OBJECTIVE_LABELS['F4'])
+
+
+@dataclass(frozen=True)
+class FigureSpec:
+    filename: str
+    title: str
+    size_in: tuple[float, float]    # width, height [inch]; pixels = size_in * DPI
+
+    @property
+    def size_px(self) -> tuple[int, int]:
+        return round(self.size_in[0] * DPI), round(self.size_in[1] * DPI)
+
+
+FIGURES = {
+    'fig3': FigureSpec('fig3_ground_force.png',
+                       'Fig. 3: vertical ground force, conventional vs improved model', (9, 5)),
+    'fig4': FigureSpec('fig4_pareto_front.png', 'Fig. 4: Pareto front (F1-F4)', (10, 10)),
+    'fig5': FigureSpec('fig5_knee_set.png', 'Fig. 5: knee set (F1-F4)', (10, 10)),
+    'fig6': FigureSpec('fig6_fuselage_acceleration.png',
+                       'Fig. 6: fuselage acceleration, baseline vs chosen optimum', (9, 5)),
+    'fig7': FigureSpec('fig7_efficiency.png',
+                       'Fig. 7: efficiency diagram, strut force vs stroke', (8, 6)),
+    'fig8': FigureSpec('fig8_rod1_stress.png',
+                       'Fig. 8: mean stress of rod 1, baseline vs chosen optimum', (9, 5)),
+    'progress': FigureSpec('scm_progress.png', 'SCM progress', (11, 4.5)),
+}
+
+
+@dataclass(frozen=True)
+class Curve:
+    label: str
+    x: np.ndarray
+    y: np.ndarray
+    style: str = '-'
+
+
+def save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=DPI, format='png')
+    plt.close(fig)
+    return path
+
+
+def _figure(key: str) -> Figure:
+    spec = FIGURES[key]
+    fig = plt.figure(figsize=spec.size_in, dpi=DPI, layout='constrained')
+    fig.suptitle(spec.title)
+    return fig
+
+
+def curves_plot(key: str, curves: list[Curve], xlabel: str, ylabel: str) -> Figure:
+    """Figs. 3, 6, 7 and 8: labelled curves on one pair of SI axes."""
+    fig = _figure(key)
+    ax = fig.add_subplot()
+    for curve in curves:
+        ax.plot(curve.x, curve.y, curve.style, label=curve.label, linewidth=1.2)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc='best')
+    return fig
+
+
+def pareto_matrix(key: str, pareto: ParetoFront, highlight: np.ndarray | None = None,
+                  chosen: int | None = None) -> Figure:
+    """Figs. 4 and 5: scatter matrix of F1-F4 coloured by F4.
+
+    With ``highlight`` (Pareto indices, the knee set) the other points are drawn grey in
+    the same projection and limits, and ``chosen`` is ringed.
+    """
+    fig = _figure(key)
+    objectives = pareto.objectives * _AXIS_SCALE
+    n = objectives.shape[1]
+    axes = fig.subplots(n, n, squeeze=False)
+    norm = Normalize(*_span(objectives[:, 3]))
+    shown = np.arange(len(objectives)) if highlight is None else np.asarray(highlight, int)
+    scatter = None
+    for i in range(n):
+        for j in range(n):
+            ax = axes[i, j]
+            if i == j:
+                bins = np.linspace(*_span(objectives[:, i]), 21)
+                ax.hist(objectives[:, i], bins=bins, color='0.75', label='Pareto front')
+                if highlight is not None:
+                    ax.hist(objectives[shown, i], bins=bins, color='tab:blue', label='knee set')
+                ax.set_yticks([])     # counts: the shape matters, not the numbers
+            else:
+                if highlight is not None:
+                    ax.scatter(objectives[:, j], objectives[:, i], s=6, color='0.75',
+                               label='Pareto front')
+                scatter = ax.scatter(objectives[shown, j], objectives[shown, i], s=10,
+                                     c=objectives[shown, 3], cmap='viridis', norm=norm,
+                                     label='knee set' if highlight is not None else 'Pareto front')
+                if chosen is not None:
+                    ax.scatter(objectives[chosen, j], objectives[chosen, i], s=90,
+                               facecolors='none', edgecolors='tab:red', linewidths=1.5,
+                               label='chosen optimum')
+                ax.set_ylim(*_span(objectives[:, i], pad=0.05))
+            ax.set_xlim(*_span(objectives[:, j], pad=0.05))
+            if i == n - 1:
+                ax.set_xlabel(_AXIS_LABELS[j], fontsize=8)
+            if j == 0:
+                ax.set_ylabel(_AXIS_LABELS[i], fontsize=8)
+            ax.tick_params(labelsize=7)
+    handles, labels = axes[0, 1].get_legend_handles_labels()
+    fig.legend(handles, labels, loc='outside lower center', ncols=len(labels))
+    if scatter is not None:
+        fig.colorbar(scatter, ax=axes, label=_AXIS_LABELS[3], shrink=0.6)
+    return fig
+
+
+def progress_plot(key: str, progress: Progress) -> Figure:
+    """Candidate cells per level, and evaluations against wall time."""
+    fig = _figure(key)
+    ax_levels, ax_evals = fig.subplots(1, 2)
+    levels, candidates = candidates_per_level(progress)
+    ax_levels.bar(levels, candidates, color='tab:blue', label='Pareto candidate cells')
+    ax_levels.set_xticks(levels)
+    ax_levels.set_xlabel('subdivision level [-]')
+    ax_levels.set_ylabel('candidate cells [-]')
+    ax_levels.legend(loc='best')
+    elapsed = np.concatenate([[0.0], progress.elapsed])    # the run starts with nothing done
+    ax_evals.step(elapsed, np.concatenate([[0], progress.evaluations]), 'o-', where='post',
+                  markersize=3, label='evaluations (drops simulated)')
+    ax_evals.step(elapsed, np.concatenate([[0], progress.cache_hits]), 's--', where='post',
+                  markersize=3, label='cache hits')
+    ax_evals.set_xlabel('wall time [s]')
+    ax_evals.set_ylabel('drops [-]')
+    ax_evals.grid(True, alpha=0.3)
+    ax_evals.legend(loc='best')
+    return fig
+
+
+def candidates_per_level(progress: Progress) -> tuple[np.ndarray, np.ndarray]:
+    """Candidates found at each finished level.
+
+    ``pareto_candidates`` counts the candidates of the last finished level, so level L's
+    count is the value reported once level L+1 starts, or at the end for the last level.
+    """
+    found: dict[int, int] = {}
+    for level, status, count in zip(progress.level.tolist(), progress.status,
+                                    progress.pareto_candidates.tolist()):
+        finished = level if status == 'done' else level - 1
+        if finished >= 0:
+            found[finished] = int(count)
+    levels = np.array(sorted(found), dtype=int)
+    return levels, np.array([found[level] for level in levels], dtype=int)
+
+
+def _span(values: np.ndarray, pad: float = 0.0) -> tuple[float, float]:
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return 0.0, 1.0
+    lo, hi = float(finite.min()), float(finite.max())
+    width = hi - lo if hi > lo else max(abs(hi), 1.0) * 1e-3
+    return lo - pad * width, hi + pad * width
