@@ -12,12 +12,16 @@ from lg_ros.errors import ConfigError
 from lg_ros.live.schemas import ros2msg_schema
 
 DEFAULT_HOST = '127.0.0.1'  # loopback unless asked otherwise: the server has no auth
+# Messages queued per client before the oldest is dropped: a whole 5 s drop at 1 kHz on the
+# three series topics, so a viewer keeps every sample of a drop run as fast as possible.
+BACKLOG = 3 * 5001 + 1024
 
 
 class LiveServer:
     """One Foxglove WebSocket server with one channel per advertised ROS topic."""
 
-    def __init__(self, port: int, host: str = DEFAULT_HOST, name: str = 'lg_ros') -> None:
+    def __init__(self, port: int, host: str = DEFAULT_HOST, name: str = 'lg_ros',
+                 backlog: int = BACKLOG) -> None:
         import foxglove
 
         if not 0 <= port <= 65535:
@@ -26,7 +30,8 @@ class LiveServer:
         self._context = foxglove.Context()  # private: never mixes with other SDK users
         try:
             self._server = foxglove.start_server(name=name, host=host, port=port,
-                                                 context=self._context)
+                                                 context=self._context,
+                                                 message_backlog_size=backlog)
         except Exception as exc:  # port in use, bad host: one line for the node's log
             raise ConfigError(f'cannot serve Foxglove on {host}:{port}: {exc}') from None
         self._channels: dict[str, Any] = {}
