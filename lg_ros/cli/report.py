@@ -38,6 +38,6 @@ def run(args: argparse.Namespace) -> int:
                           log=lambda line: print(f'lg report: {line}', file=sys.stderr))
     for warning in report.warnings:
         print(f'lg report: warning: {warning}', file=sys.stderr)
-    print(f'report: {report.markdown}')
+    print(f'report: {report.markdown.resolve()}')
     print(f'report: {report.html.resolve()}')
     return 0 if report.complete else INCOMPLETE
