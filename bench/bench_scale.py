@@ -1,0 +1,105 @@
+"""Throughput of sharded evaluation with 1, 2 and 4 simulator processes, and its efficiency.
+
+Every run evaluates the same batch of random Table-3 designs (full 5 s drops) through
+ShardedEvaluationClient, which splits it across all simulators by measured speed. Beside
+it, in the same run: the same batch through `evaluate_designs` in this process. Parallel
+efficiency = throughput(N) / (N * throughput(1)). This machine has os.cpu_count() cores
+(shared with whatever else runs), so beyond that many simulators no gain is possible.
+
+    .venv/bin/python bench/bench_scale.py [--designs 256] [--repeats 2] [--simulators 1 2 4]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from lg_ros.cli.node_processes import ros_env, start_node
+from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, evaluate_designs, load_gear_params
+from lg_ros.paths import ensure_ament_prefix
+
+
+def designs(n: int, seed: int = 6) -> np.ndarray:
+    return DESIGN_LOWER + np.random.default_rng(seed).random((n, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+
+
+def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path) -> float:
+    """Best-of-`repeats` designs/s of `batch` over `count` simulator processes."""
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+
+    from lg_ros.scale.sharded_client import ShardedEvaluationClient
+
+    env = ros_env(domain)
+    sims = [start_node(f'simulator_{i}', [sys.executable, '-m', 'lg_ros.nodes.simulator_node',
+                                          '--ros-args', '-r', f'__node:=simulator_{i}'],
+                       env, log_dir) for i in range(count)]
+    os.environ.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    rclpy.init()
+    executor = MultiThreadedExecutor(num_threads=4)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    try:
+        node = rclpy.create_node('bench_scale')
+        executor.add_node(node)
+        spinner.start()
+        client = ShardedEvaluationClient(node, discover_namespace='/landing_gear')
+        deadline = time.monotonic() + 120
+        while len(client._live()) < count:   # every simulator discovered and serving
+            if time.monotonic() > deadline:
+                raise RuntimeError(f'only {len(client._live())} of {count} simulators came up')
+            time.sleep(0.1)
+        client.evaluate(batch[:4 * count])   # warm-up: first answers give the speed estimates
+        best = 0.0
+        for _ in range(repeats):
+            started = time.perf_counter()
+            result = client.evaluate(batch)
+            best = max(best, len(batch) / (time.perf_counter() - started))
+        print(f'  {count} simulator(s): shares {sorted(result.shares.values(), reverse=True)}',
+              flush=True)
+        return best
+    finally:
+        executor.shutdown()
+        rclpy.try_shutdown()
+        for sim in sims:
+            sim.stop()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--designs', type=int, default=256)
+    parser.add_argument('--repeats', type=int, default=2)
+    parser.add_argument('--simulators', type=int, nargs='+', default=[1, 2, 4])
+    args = parser.parse_args()
+    ensure_ament_prefix()
+    batch = designs(args.designs)
+
+    params = load_gear_params()
+    evaluate_designs(params, batch[:2])  # compile / load numba's cache
+    started = time.perf_counter()
+    evaluate_designs(params, batch)
+    in_process = len(batch) / (time.perf_counter() - started)
+
+    domain = 150 + os.getpid() % 50
+    rates = {}
+    with tempfile.TemporaryDirectory(prefix='bench_scale_') as logs:
+        for count in args.simulators:
+            rates[count] = measure(count, batch, args.repeats, domain, Path(logs))
+    base = rates.get(1)
+    print(f'\nsharded evaluation, {len(batch)} designs per batch, full 5 s drops, '
+          f'{os.cpu_count()} cores')
+    print(f'{"simulators":>10} {"designs/s":>10} {"speed-up":>9} {"efficiency":>10}')
+    print(f'{"in-process":>10} {in_process:10.1f} {"":>9} {"":>10}   (evaluate_designs, reference)')
+    for count, rate in rates.items():
+        speedup = rate / base if base else float('nan')
+        print(f'{count:>10} {rate:10.1f} {speedup:9.2f} {speedup / count:10.2f}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
