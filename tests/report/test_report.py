@@ -8,7 +8,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import re
 import shutil
 import stat
 import subprocess
@@ -16,66 +15,10 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pytest
-import yaml
-from PIL import Image
 
 import runbag
 from lg_ros.report.figures import FIGURES
-
-ROOT = Path(__file__).resolve().parents[2]
-PAPER = {'peak |a|': '-18 %', '∫a² dt (F1)': '-6 %', 'efficiency η': '+10 %',
-         'max stroke': '+19 %', 'peak mean stress rod 1 (F3)': '-18 %',
-         'settling time t_b (F4)': '+0.53 s'}
-
-
-# --- independent decoding and parsing ------------------------------------------------
-
-def decode(bag: Path) -> dict[str, list]:
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-
-    out: dict[str, list] = {}
-    for path in bag.glob('*.mcap'):
-        with path.open('rb') as f:
-            reader = make_reader(f, decoder_factories=[DecoderFactory()])
-            for _, channel, _, msg in reader.iter_decoded_messages(
-                    topics=['/landing_gear/drop_result', '/landing_gear/scm/pareto',
-                            '/landing_gear/scm/progress', '/landing_gear/run_config']):
-                out.setdefault(channel.topic, []).append(msg)
-    return out
-
-
-def md_tables(text: str) -> dict[str, list[dict[str, str]]]:
-    """Tables of report.md by the heading above them: rows as {header: cell}."""
-    tables, heading, lines = {}, None, text.splitlines()
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith('## '):
-            heading = lines[i][3:].strip()
-        if lines[i].startswith('| ') and i + 1 < len(lines) and lines[i + 1].startswith('| ---'):
-            headers = [c.strip() for c in lines[i].strip('|').split(' | ')]
-            rows = []
-            i += 2
-            while i < len(lines) and lines[i].startswith('| '):
-                cells = lines[i].strip('|').split(' | ')
-                rows.append(dict(zip(headers, (c.strip().replace('\\|', '|') for c in cells))))
-                i += 1
-            tables[heading] = rows
-            continue
-        i += 1
-    return tables
-
-
-def number(cell: str) -> float:
-    return float(re.match(r'[-+]?[\d.]+(e[-+]?\d+)?', cell.strip()).group(0))
-
-
-def close(cell: str, value: float, digits: int = 6) -> bool:
-    """The cell shows `value` to its printed precision (6 significant digits)."""
-    return abs(number(cell) - value) <= 0.51 * 10 ** (np.floor(np.log10(abs(value)))
-                                                       - digits + 1) if value else \
-        number(cell) == 0.0
+from reportcheck import check_figures, check_files, check_numbers, close, md_tables
 
 
 def lg(*args: str) -> subprocess.CompletedProcess:
@@ -93,91 +36,15 @@ def lg(*args: str) -> subprocess.CompletedProcess:
 def test_every_figure_and_both_files(full_report):
     code, out = full_report
     assert code == 0
-    md, html = (out / 'report.md').read_text(), (out / 'report.html').read_text()
-    for spec in FIGURES.values():
-        assert (out / spec.filename).is_file(), spec.filename
-        assert f']({spec.filename})' in md
-    # One self-contained page: every figure inlined, nothing linked.
-    assert html.count('src="data:image/png;base64,') == len(FIGURES)
-    assert '.png"' not in html
-    assert '<table>' in html and 'Baseline vs chosen optimum' in html
+    check_files(out)
 
 
 def test_figures_are_nonempty_images_of_the_expected_size(full_report):
-    _, out = full_report
-    for spec in FIGURES.values():
-        with Image.open(out / spec.filename) as img:
-            assert img.format == 'PNG'
-            assert img.size == spec.size_px, spec.filename
-            grey = np.asarray(img.convert('L'), dtype=float)
-        ink = np.mean(grey < 200)     # share of non-background pixels
-        assert 0.01 < ink < 0.6, f'{spec.filename}: {ink:.3f} of the image is drawn'
+    check_figures(full_report[1])
 
 
 def test_numbers_equal_those_recomputed_from_the_messages(full_bag, full_report):
-    _, out = full_report
-    tables = md_tables((out / 'report.md').read_text())
-    msgs = decode(full_bag)
-    results = {m.drop_id: m for m in msgs['/landing_gear/drop_result']}
-    pareto = msgs['/landing_gear/scm/pareto'][-1]
-    progress = msgs['/landing_gear/scm/progress'][-1]
-    F = np.array(pareto.objectives).reshape(pareto.n_points, 4)
-    X = np.array(pareto.designs).reshape(pareto.n_points, 4)
-    knee = np.flatnonzero(pareto.knee)
-    chosen = int(knee[np.argmin(F[knee, 0])])
-    # Baselines and knee drops: the drop ids that run_config names.
-    drops = yaml.safe_load(msgs['/landing_gear/run_config'][-1].data)['drops']
-    base = results[drops['improved_baseline']]
-    conv = results[drops['conventional_baseline']]
-    best = results[drops['knee'][chosen]]
-    assert (base.model, base.tire_model, conv.model, conv.tire_model) == (
-        'flexible', 'hybrid', 'two_mass', 'linear')
-    assert np.array_equal(np.array(best.design), X[chosen])
-
-    rows = {r['quantity']: r for r in tables['Baseline vs chosen optimum']}
-    expected = {
-        'peak |a|': (base.peak_acceleration, best.peak_acceleration),
-        '∫a² dt (F1)': (base.objectives[0], best.objectives[0]),
-        'efficiency η': (base.efficiency, best.efficiency),
-        'max stroke': (base.max_stroke, best.max_stroke),
-        'peak mean stress rod 1 (F3)': (base.objectives[2], best.objectives[2]),
-        'settling time t_b (F4)': (base.settling_time, best.settling_time),
-    }
-    assert set(rows) == set(expected)
-    for name, (b, c) in expected.items():
-        row = rows[name]
-        assert close(row['baseline'], b) and close(row['optimum'], c), name
-        if name.startswith('settling'):
-            assert row['change'] == f'{c - b:+.3f} s'
-        else:
-            assert row['change'] == f'{100 * (c - b) / abs(b):+.2f} %'
-        assert row['paper'] == PAPER[name]
-
-    table2 = {r['model']: r for r in tables['Peak vertical ground force (Table 2 analogue)']}
-    improved = table2['improved model (flexible + hybrid)']
-    conventional = table2['conventional model (two-mass + linear)']
-    assert close(improved['peak ground force [N]'], base.peak_tire_force)
-    assert close(conventional['peak ground force [N]'], conv.peak_tire_force)
-    assert close(table2['ratio conventional / improved']['peak ground force [N]'],
-                 conv.peak_tire_force / base.peak_tire_force)
-    assert table2['ratio conventional / improved']['paper [N]'] == '0.76'
-
-    knee_rows = tables['Knee set']
-    assert [int(r['#']) for r in knee_rows] == knee.tolist()
-    for r in knee_rows:
-        i = int(r['#'])
-        for col, v in zip(('P0 [Pa]', 'A0 [m^2]', 'k2 [N/m]', 'c2 [N*s/m]'), X[i]):
-            assert close(r[col], v)
-        for col, v in zip(('F1 [(m/s^2)^2*s]', 'F2 [-]', 'F3 [Pa]', 'F4 [s]'), F[i]):
-            assert close(r[col], v)
-        assert (r['chosen'] == 'yes') == (i == chosen)
-
-    cost = {r['quantity']: r['value'] for r in tables["Run's cost"]}
-    assert int(cost['evaluations (drops simulated)']) == progress.evaluations
-    assert int(cost['cache hits']) == progress.cache_hits
-    assert close(cost['wall time [s]'], progress.elapsed)
-    assert int(cost['DropResult messages (evaluations + published drops)']) == len(results)
-    assert int(cost['knee points']) == len(knee)
+    check_numbers(full_bag, full_report[1])
 
 
 def test_choose_picks_the_knee_point_and_rejects_a_non_knee(full_bag, run_data, tmp_path):
@@ -185,7 +52,8 @@ def test_choose_picks_the_knee_point_and_rejects_a_non_knee(full_bag, run_data, 
     want = int(run_data.knee[np.argmin(F4)])
     done = lg('report', str(full_bag), '--out', str(tmp_path / 'f4'), '--choose', 'F4')
     assert done.returncode == 0, done.stderr
-    assert f'Chosen optimum: Pareto #{want} (lowest F4' in (tmp_path / 'f4' / 'report.md').read_text()
+    md = (tmp_path / 'f4' / 'report.md').read_text()
+    assert f'Chosen optimum: Pareto #{want} (lowest F4' in md
     not_knee = sorted(set(range(len(run_data.pareto_x))) - set(run_data.knee.tolist()))
     bad = lg('report', str(full_bag), '--out', str(tmp_path / 'bad'), '--choose',
              str(not_knee[0] if not_knee else 10_000))
