@@ -192,7 +192,8 @@ def _draw_figures(run: RunBag, selection: Selection, conventional: Conventional 
          lambda: fg.curves_plot('fig8', curves('strut', 'mean_stress_rod1', 1e-6),
                                 'time since touchdown [s]', 'mean stress of rod 1 [MPa]'))
     draw('progress', None if run.progress is not None else 'the bag has no ScmProgress',
-         lambda: fg.progress_plot('progress', run.progress))
+         lambda: fg.progress_plot('progress', run.progress,
+                                  _run_result(run).get('candidates_per_level')))
 
 
 # --- report text -----------------------------------------------------------------------
@@ -235,20 +236,37 @@ def _config_blocks(run: RunBag) -> list[Block]:
     return blocks
 
 
+def _run_result(run: RunBag) -> dict:
+    """The optimiser's summary in run_config (`result:`), written when SCM finished."""
+    result = (run.run_config or {}).get('result')
+    return result if isinstance(result, dict) else {}
+
+
 def _cost_blocks(run: RunBag) -> list[Block]:
-    rows = []
+    """Evaluations, cache hits and wall time: the run's result, else its last progress."""
+    result, rows = _run_result(run), []
+    last = None
     if run.progress is not None:
         p = run.progress
-        rows += [('evaluations (drops simulated)', str(int(p.evaluations[-1]))),
-                 ('cache hits', str(int(p.cache_hits[-1]))),
-                 ('wall time [s]', fmt(float(p.elapsed[-1]))),
-                 ('final status', p.status[-1])]
+        last = {'evaluations': int(p.evaluations[-1]), 'cache_hits': int(p.cache_hits[-1]),
+                'wall_time': float(p.elapsed[-1])}
+    source = result if all(k in result for k in ('evaluations', 'cache_hits', 'wall_time')) \
+        else last
+    if source is not None:
+        rows += [('evaluations (drops simulated)', str(int(source['evaluations']))),
+                 ('cache hits', str(int(source['cache_hits']))),
+                 ('wall time [s]', fmt(float(source['wall_time'])))]
+    if run.progress is not None:
+        rows.append(('final status', run.progress.status[-1]))
     published = sum(1 for r in run.results if r.drop_id in run.series)
     rows += [('DropResult messages (evaluations + published drops)', str(len(run.results))),
              ('published drops (full time series)', str(published))]
     if run.pareto is not None:
         rows += [('Pareto points', str(len(run.pareto.objectives))),
                  ('knee points', str(int(run.pareto.knee.sum())))]
+    if 'candidates_per_level' in result:
+        rows.append(('Pareto candidate cells per level',
+                     ', '.join(str(int(c)) for c in result['candidates_per_level'])))
     return [Heading(2, "Run's cost"), Table(('quantity', 'value'), tuple(rows))]
 
 

@@ -135,12 +135,19 @@ def pareto_matrix(key: str, pareto: ParetoFront, highlight: np.ndarray | None = 
     return fig
 
 
-def progress_plot(key: str, progress: Progress) -> Figure:
-    """Candidate cells per level, and evaluations against wall time."""
+def progress_plot(key: str, progress: Progress, candidates: list[int] | None = None) -> Figure:
+    """Candidate cells per level, and evaluations against wall time.
+
+    ``candidates`` (per level, from the run's result) is exact; without it the counts are
+    read off the progress messages, which cannot know the last level's.
+    """
     fig = _figure(key)
     ax_levels, ax_evals = fig.subplots(1, 2)
-    levels, candidates = candidates_per_level(progress)
-    ax_levels.bar(levels, candidates, color='tab:blue', label='Pareto candidate cells')
+    if candidates is not None:
+        levels, counts = np.arange(len(candidates)), np.asarray(candidates, dtype=int)
+    else:
+        levels, counts = candidates_per_level(progress)
+    ax_levels.bar(levels, counts, color='tab:blue', label='Pareto candidate cells')
     ax_levels.set_xticks(levels)
     ax_levels.set_xlabel('subdivision level [-]')
     ax_levels.set_ylabel('candidate cells [-]')
@@ -158,17 +165,15 @@ def progress_plot(key: str, progress: Progress) -> Figure:
 
 
 def candidates_per_level(progress: Progress) -> tuple[np.ndarray, np.ndarray]:
-    """Candidates found at each finished level.
+    """Candidates of each finished level, from the progress messages alone.
 
-    ``pareto_candidates`` counts the candidates of the last finished level, so level L's
-    count is the value reported once level L+1 starts, or at the end for the last level.
+    ``pareto_candidates`` counts the candidates of the last finished level, so while level
+    L runs it holds level L-1's count.
     """
     found: dict[int, int] = {}
-    for level, status, count in zip(progress.level.tolist(), progress.status,
-                                    progress.pareto_candidates.tolist()):
-        finished = level if status == 'done' else level - 1
-        if finished >= 0:
-            found[finished] = int(count)
+    for level, count in zip(progress.level.tolist(), progress.pareto_candidates.tolist()):
+        if level >= 1:
+            found[level - 1] = int(count)
     levels = np.array(sorted(found), dtype=int)
     return levels, np.array([found[level] for level in levels], dtype=int)
 

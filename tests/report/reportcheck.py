@@ -179,8 +179,14 @@ def check_numbers(bag: Path, out: Path) -> None:
         assert (r['chosen'] == 'yes') == (i == chosen)
 
     cost = {r['quantity']: r['value'] for r in tables["Run's cost"]}
-    assert int(cost['evaluations (drops simulated)']) == progress.evaluations
-    assert int(cost['cache hits']) == progress.cache_hits
-    assert close(cost['wall time [s]'], progress.elapsed)
+    summary = yaml.safe_load(msgs['/landing_gear/run_config'][-1].data)['result']
+    assert int(cost['evaluations (drops simulated)']) == summary['evaluations']
+    assert int(cost['cache hits']) == summary['cache_hits']
+    assert close(cost['wall time [s]'], summary['wall_time'])
+    # The run's summary and its last progress message agree on the counts.
+    assert (summary['evaluations'], summary['cache_hits']) == (progress.evaluations,
+                                                               progress.cache_hits)
+    assert cost['Pareto candidate cells per level'] == ', '.join(
+        str(c) for c in summary['candidates_per_level'])
     assert int(cost['DropResult messages (evaluations + published drops)']) == len(results)
     assert int(cost['knee points']) == len(knee)

@@ -123,6 +123,11 @@ def make_run(knee_k: int = 3) -> Run:
         'scm': {'divisions': 2, 'levels': 0, 'fd_scheme': 'forward', 'knee_k': knee_k},
         'gear': gear_dict,
         'baseline_design': baseline_design.tolist(),
+        'result': {'evaluations': int(result.n_evaluations),
+                   'cache_hits': int(result.n_cache_hits),
+                   'wall_time': float(result.wall_time), 'n_pareto': int(len(result.pareto_x)),
+                   'knee_indices': [int(i) for i in knee],
+                   'candidates_per_level': [int(c) for c in result.candidates_per_level]},
         'drops': {'conventional_baseline': published[0].drop_id,
                   'improved_baseline': published[1].drop_id,
                   'knee': {int(i): p.drop_id for i, p in zip(knee, published[2:])}},
@@ -164,7 +169,7 @@ def write_bag(run: Run, path: Path, omit: tuple[str, ...] = (),
             header=header(clock_ns), level=last.level, levels=last.n_levels,
             cells_done=last.cells_done, cells_total=last.cells_total,
             evaluations=last.evaluations, cache_hits=last.cache_hits,
-            pareto_candidates=len(run.pareto_x), elapsed=last.elapsed, status='done'), clock_ns)
+            pareto_candidates=last.candidates, elapsed=last.elapsed, status='done'), clock_ns)
         knee_flags = np.zeros(len(run.pareto_x), bool)
         knee_flags[run.knee] = True
         put('pareto', T['lg_interfaces/msg/ParetoSet'](
