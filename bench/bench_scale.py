@@ -1,7 +1,8 @@
 """Throughput of sharded evaluation with 1, 2 and 4 simulator processes, and its efficiency.
 
-Every run evaluates the same batch of random Table-3 designs (full 5 s drops) through
-ShardedEvaluationClient, which splits it across all simulators by measured speed. Beside
+Every run evaluates the same batch of random Table-3 designs (full 5 s drops) through the
+optimiser's ServiceEvaluator, which finds every simulator under /landing_gear and splits
+each batch across them by measured speed. Beside
 it, in the same run: the same batch through `evaluate_designs` in this process. Parallel
 efficiency = throughput(N) / (N * throughput(1)). This machine has os.cpu_count() cores
 (shared with whatever else runs), so beyond that many simulators no gain is possible.
@@ -29,12 +30,13 @@ def designs(n: int, seed: int = 6) -> np.ndarray:
     return DESIGN_LOWER + np.random.default_rng(seed).random((n, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
 
 
-def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path) -> float:
+def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path,
+            params) -> float:
     """Best-of-`repeats` designs/s of `batch` over `count` simulator processes."""
     import rclpy
     from rclpy.executors import MultiThreadedExecutor
 
-    from lg_ros.scale.sharded_client import ShardedEvaluationClient
+    from lg_ros.nodes.evaluation_client import ServiceEvaluator
 
     env = ros_env(domain)
     sims = [start_node(f'simulator_{i}', [sys.executable, '-m', 'lg_ros.nodes.simulator_node',
@@ -48,20 +50,22 @@ def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: P
         node = rclpy.create_node('bench_scale')
         executor.add_node(node)
         spinner.start()
-        client = ShardedEvaluationClient(node, discover_namespace='/landing_gear')
+        evaluator = ServiceEvaluator(node, [], discover_namespace='/landing_gear')
         deadline = time.monotonic() + 120
-        while len(client._live()) < count:   # every simulator discovered and serving
+        while len(evaluator._live()) < count:   # every simulator discovered and serving
             if time.monotonic() > deadline:
-                raise RuntimeError(f'only {len(client._live())} of {count} simulators came up')
+                raise RuntimeError(f'only {len(evaluator._live())} of {count} simulators came up')
             time.sleep(0.1)
-        client.evaluate(batch[:4 * count])   # warm-up: first answers give the speed estimates
+        evaluator(params, batch[:4 * count])   # warm-up: first answers give the speed estimates
         best = 0.0
         for _ in range(repeats):
+            before = dict(evaluator.shares)
             started = time.perf_counter()
-            result = client.evaluate(batch)
+            evaluator(params, batch)
             best = max(best, len(batch) / (time.perf_counter() - started))
-        print(f'  {count} simulator(s): shares {sorted(result.shares.values(), reverse=True)}',
-              flush=True)
+        shares = sorted((evaluator.shares[k] - before.get(k, 0) for k in evaluator.shares),
+                        reverse=True)
+        print(f'  {count} simulator(s): last batch shares {shares}', flush=True)
         return best
     finally:
         executor.shutdown()
@@ -89,7 +93,7 @@ def main() -> int:
     rates = {}
     with tempfile.TemporaryDirectory(prefix='bench_scale_') as logs:
         for count in args.simulators:
-            rates[count] = measure(count, batch, args.repeats, domain, Path(logs))
+            rates[count] = measure(count, batch, args.repeats, domain, Path(logs), params)
     base = rates.get(1)
     print(f'\nsharded evaluation, {len(batch)} designs per batch, full 5 s drops, '
           f'{os.cpu_count()} cores')

@@ -1,5 +1,5 @@
-"""Scale-out: one batch of designs evaluated across many simulator nodes, surviving crashes.
+"""Scale-out helpers of the optimiser's evaluation client (lg_ros.nodes.evaluation_client).
 
-`shares` (how a batch is split by measured speed) is pure; `sharded_client` is the rclpy
-client that the optimiser uses to reach every live EvaluateDesigns service.
+- `discovery`: every EvaluateDesigns service under a namespace;
+- `probation`: a simulator that failed gets work again only once it answers a ping.
 """
