@@ -151,6 +151,10 @@ def _draw_figures(run: RunBag, selection: Selection, conventional: Conventional 
             return f'the bag has no {column} series for the {name} (drop {drop.drop_id})'
         return None
 
+    def need_pair(part: str, column: str) -> str | None:
+        return (need_series(selection.improved, 'baseline', part, column)
+                or need_series(selection.chosen, 'chosen optimum', part, column))
+
     def curves(part: str, column: str, scale: float = 1.0) -> list[fg.Curve]:
         return [fg.Curve(base_label, getattr(base, part)['t'], getattr(base, part)[column] * scale),
                 fg.Curve(best_label, getattr(best, part)['t'], getattr(best, part)[column] * scale,
@@ -160,8 +164,8 @@ def _draw_figures(run: RunBag, selection: Selection, conventional: Conventional 
     if conventional is None:
         conv_missing = 'no conventional baseline drop'
     elif conventional.t is None:
-        conv_missing = f'the bag has no tire force series for the conventional baseline ' \
-                       f'({conventional.source})'
+        conv_missing = ('the bag has no tire force series for the conventional baseline '
+                        f'({conventional.source})')
     draw('fig3', conv_missing or need_series(selection.improved, 'improved baseline', 'tire',
                                              'force'),
          lambda: fg.curves_plot('fig3', [
@@ -176,10 +180,6 @@ def _draw_figures(run: RunBag, selection: Selection, conventional: Conventional 
                                       'the Pareto set has no knee points')
     draw('fig5', knee_missing, lambda: fg.pareto_matrix(
         'fig5', run.pareto, selection.knee_indices, selection.chosen_index))
-    def need_pair(part: str, column: str) -> str | None:
-        return (need_series(selection.improved, 'baseline', part, column)
-                or need_series(selection.chosen, 'chosen optimum', part, column))
-
     draw('fig6', need_pair('gear', 'fuselage_acceleration'),
          lambda: fg.curves_plot('fig6', curves('gear', 'fuselage_acceleration'),
                                 'time since touchdown [s]', 'fuselage acceleration [m/s²]'))

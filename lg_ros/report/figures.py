@@ -67,9 +67,9 @@ def save(fig: Figure, path: Path) -> Path:
     return path
 
 
-def _figure(key: str) -> Figure:
+def _figure(key: str, layout: str | None = 'constrained') -> Figure:
     spec = FIGURES[key]
-    fig = plt.figure(figsize=spec.size_in, dpi=DPI, layout='constrained')
+    fig = plt.figure(figsize=spec.size_in, dpi=DPI, layout=layout)
     fig.suptitle(spec.title)
     return fig
 
@@ -94,10 +94,12 @@ def pareto_matrix(key: str, pareto: ParetoFront, highlight: np.ndarray | None = 
     With ``highlight`` (Pareto indices, the knee set) the other points are drawn grey in
     the same projection and limits, and ``chosen`` is ringed.
     """
-    fig = _figure(key)
+    # Fixed margins instead of constrained layout: 16 axes make that the costliest step.
+    fig = _figure(key, layout=None)
     objectives = pareto.objectives * _AXIS_SCALE
     n = objectives.shape[1]
-    axes = fig.subplots(n, n, squeeze=False)
+    axes = fig.subplots(n, n, squeeze=False, gridspec_kw=dict(
+        left=0.09, right=0.86, bottom=0.1, top=0.94, wspace=0.12, hspace=0.12))
     norm = Normalize(*_span(objectives[:, 3]))
     shown = np.arange(len(objectives)) if highlight is None else np.asarray(highlight, int)
     scatter = None
@@ -125,13 +127,17 @@ def pareto_matrix(key: str, pareto: ParetoFront, highlight: np.ndarray | None = 
             ax.set_xlim(*_span(objectives[:, j], pad=0.05))
             if i == n - 1:
                 ax.set_xlabel(_AXIS_LABELS[j], fontsize=8)
+            else:
+                ax.tick_params(labelbottom=False)
             if j == 0:
                 ax.set_ylabel(_AXIS_LABELS[i], fontsize=8)
+            if i != j and j != (1 if i == 0 else 0):    # row values on its first scatter
+                ax.tick_params(labelleft=False)
             ax.tick_params(labelsize=7)
     handles, labels = axes[0, 1].get_legend_handles_labels()
-    fig.legend(handles, labels, loc='outside lower center', ncols=len(labels))
+    fig.legend(handles, labels, loc='lower center', ncols=len(labels))
     if scatter is not None:
-        fig.colorbar(scatter, ax=axes, label=_AXIS_LABELS[3], shrink=0.6)
+        fig.colorbar(scatter, cax=fig.add_axes((0.89, 0.3, 0.02, 0.45)), label=_AXIS_LABELS[3])
     return fig
 
 
