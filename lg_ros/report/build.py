@@ -210,13 +210,13 @@ def _blocks(run: RunBag, selection: Selection, conventional: Conventional | None
         Paragraph(f'Bag: `{run.path}`. Made by `lg report` from the bag alone.'),
     ]
     blocks += [Warning_(w) for w in report.warnings]
-    blocks += _config_blocks(run)
-    blocks += _cost_blocks(run)
+    blocks += _comparison_blocks(selection)
     blocks += _table2_blocks(conventional, selection)
     blocks += _knee_blocks(run, selection)
-    blocks += _comparison_blocks(selection)
+    blocks += _cost_blocks(run)
     blocks.append(Heading(2, 'Figures'))
     blocks += [Image(path, fg.FIGURES[key].title) for key, path in report.figures.items()]
+    blocks += _config_blocks(run)
     blocks.append(Heading(2, 'Topics in the bag'))
     blocks.append(Table(('topic', 'type', 'messages'), tuple(
         (topic, msgtype, str(run.counts.get(topic, 0)))
