@@ -17,6 +17,7 @@ from pathlib import Path
 
 from rclpy.node import Node
 
+from lg_ros.bagtools.space import check_free_space
 from lg_ros.errors import ConfigError
 from lg_ros.nodes.bag_types import (UnknownTypeError, ensure_type, has_leading_stamp,
                                     kilted_typestore, message_class)
@@ -59,16 +60,18 @@ class RecorderNode(Node):
             ('flush_interval', 1.0),            # [s] chunk flush period: SIGKILL loses at most this
             ('drain_idle', 0.5),                # [s] on stop: drain until quiet this long
             ('drain_timeout', 30.0),            # [s] on stop: drain at most this long
+            ('min_free_mb', 100.0),             # [MiB] refuse to start with less free disk
         ])
         p = {name: self.get_parameter(name).value for name in (
             'run_name', 'bags_dir', 'output_dir', 'topics', 'include_hidden',
-            'discovery_period', 'flush_interval', 'drain_idle', 'drain_timeout')}
+            'discovery_period', 'flush_interval', 'drain_idle', 'drain_timeout', 'min_free_mb')}
         self.run_name = p['run_name'] or default_run_name()
         self.path = Path(p['output_dir'] or Path(p['bags_dir']) / self.run_name)
         self.patterns = [topic_pattern(t, self.get_namespace()) for t in p['topics']]
         self.include_hidden = bool(p['include_hidden'])
         self.drain_idle = float(p['drain_idle'])
         self.drain_timeout = float(p['drain_timeout'])
+        self.min_free_bytes = int(float(p['min_free_mb']) * 2**20)
         self.writer = self._open_writer(self.path)
         self.typestore = kilted_typestore()
         self.subscriptions_by_topic: dict[str, object] = {}
@@ -87,6 +90,7 @@ class RecorderNode(Node):
             raise ConfigError(f'bag directory {path} exists already; refusing to overwrite it '
                               '(choose another run_name or output_dir)')
         parent = path.parent
+        check_free_space(parent, self.min_free_bytes)   # a full disk fails now, not mid-run
         try:
             parent.mkdir(parents=True, exist_ok=True)
             writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)

@@ -1,0 +1,125 @@
+"""The recorder's faults: SIGKILL mid-drop (repair recovers every flushed message), and a
+bag directory it cannot write (a clear error before anything is recorded)."""
+from __future__ import annotations
+
+import itertools
+import shutil
+import threading
+from pathlib import Path
+
+import pytest
+
+from ros_helpers import NodeProcess, private_domain_id, rclpy_context, ros_env, wait_for
+
+from lg_ros.bagtools import Salvage, salvage_records
+from lg_ros.cli import main as lg
+
+pytestmark = pytest.mark.timeout(300)
+_domains = itertools.count(20)
+FLUSH_INTERVAL = 0.2   # [s] recorder flush_interval in these tests
+SAMPLES = 5001         # one 5 s drop at 1 kHz, t = 0 included
+
+
+def gear_states_on_disk(bag: Path, drop_id: int) -> int:
+    """GearState messages of drop `drop_id` in the bag's file right now (read-only)."""
+    mcap = next(bag.glob('*.mcap'), None)
+    if mcap is None:
+        return 0
+    copy = bag.parent / 'peek.mcap'
+    shutil.copyfile(mcap, copy)     # the writer keeps appending; read a snapshot
+    salvage = Salvage(copy)
+    count = 0
+    for record in salvage_records(copy, salvage):
+        channel = salvage.channels.get(getattr(record, 'channel_id', -1))
+        if channel is not None and channel.topic == '/landing_gear/gear_state':
+            # CDR: encapsulation, header (sec, nanosec, frame_id), then drop_id (uint32)
+            data = record.data
+            frame_len = int.from_bytes(data[12:16], 'little')
+            offset = 16 + frame_len
+            offset += -offset % 4
+            count += int.from_bytes(data[offset:offset + 4], 'little') == drop_id
+    return count
+
+
+def test_recorder_killed_mid_drop_then_repaired(tmp_path: Path) -> None:
+    from lg_interfaces.srv import RunDrop
+    from rosbags.highlevel import AnyReader
+
+    domain = private_domain_id(offset=next(_domains))
+    env = ros_env(domain)
+    bag = tmp_path / 'killed_bag'
+    sim = NodeProcess('lg_ros.nodes.simulator_node',
+                      ['--ros-args', '-p', 'min_subscribers:=1'], env, tmp_path / 'sim.log')
+    recorder = NodeProcess('lg_ros.nodes.recorder_node',
+                           ['--ros-args', '-p', f'output_dir:={bag}',
+                            '-p', f'flush_interval:={FLUSH_INTERVAL}'], env,
+                           tmp_path / 'recorder.log')
+    try:
+        with rclpy_context(domain) as (_, executor):
+            import rclpy
+            node = rclpy.create_node('recorder_fault')
+            executor.add_node(node)
+            run_drop = node.create_client(RunDrop, '/landing_gear/simulator/run_drop')
+            assert run_drop.wait_for_service(timeout_sec=60), sim.output()
+            wait_for(lambda: 'recording /landing_gear/strut_stress' in recorder.output(), 60,
+                     'the recorder to subscribe\n' + recorder.output())
+
+            def drop(drop_id: int):
+                future = run_drop.call_async(RunDrop.Request(publish=True, drop_id=drop_id))
+                return future
+
+            first = drop(1)
+            wait_for(first.done, 120, 'drop 1')
+            assert first.result().result.ok
+            # Drop 1 is flushed to disk once all its samples are in the file.
+            wait_for(lambda: gear_states_on_disk(bag, 1) == SAMPLES, 60, 'drop 1 on disk')
+            second = drop(2)
+            wait_for(lambda: gear_states_on_disk(bag, 2) > 0, 60, 'drop 2 streaming')
+            recorder.kill()                   # mid-drop: drop 2 is still being published
+            wait_for(second.done, 120, 'drop 2')
+            node.destroy_node()
+    finally:
+        sim.stop()
+        recorder.stop()
+    assert not (bag / 'metadata.yaml').exists()
+
+    assert lg(['bag', 'repair', str(bag)]) == 0
+    per_drop = {}
+    with AnyReader([bag]) as reader:
+        topics = {c.topic for c in reader.connections}
+        assert {'/landing_gear/gear_state', '/landing_gear/tire_force',
+                '/landing_gear/strut_stress', '/landing_gear/drop_result'} <= topics
+        for conn, _, raw in reader.messages():
+            if conn.topic != '/clock':
+                msg = reader.deserialize(raw, conn.msgtype)
+                key = (conn.topic, msg.drop_id)
+                per_drop[key] = per_drop.get(key, 0) + 1
+    for topic in ('gear_state', 'tire_force', 'strut_stress'):
+        assert per_drop[(f'/landing_gear/{topic}', 1)] == SAMPLES   # flushed: all of it
+        assert per_drop.get((f'/landing_gear/{topic}', 2), 0) < SAMPLES
+    assert per_drop[('/landing_gear/drop_result', 1)] == 1
+
+
+def test_unwritable_bag_directory_is_refused_before_recording(tmp_path: Path) -> None:
+    domain = private_domain_id(offset=next(_domains))
+    blocker = tmp_path / 'not_a_directory'
+    blocker.write_text('a file where the bags directory should be')
+    recorder = NodeProcess('lg_ros.nodes.recorder_node',
+                           ['--ros-args', '-p', f'bags_dir:={blocker}/bags', '-p', 'run_name:=r'],
+                           ros_env(domain), tmp_path / 'recorder.log')
+    assert recorder.proc.wait(timeout=60) == 2
+    errors = [line for line in recorder.output().splitlines() if 'error' in line]
+    assert len(errors) == 1 and 'cannot create bag' in errors[0], recorder.output()
+    assert 'Traceback' not in recorder.output()
+
+
+def test_disk_full_is_refused_before_recording(tmp_path: Path) -> None:
+    free_mib = shutil.disk_usage(tmp_path).free / 2**20
+    domain = private_domain_id(offset=next(_domains))
+    recorder = NodeProcess('lg_ros.nodes.recorder_node',
+                           ['--ros-args', '-p', f'output_dir:={tmp_path / "bag"}',
+                            '-p', f'min_free_mb:={free_mib * 2 + 1024:.1f}'],
+                           ros_env(domain), tmp_path / 'recorder.log')
+    assert recorder.proc.wait(timeout=60) == 2
+    assert 'MiB free' in recorder.output() and 'Traceback' not in recorder.output()
+    assert not (tmp_path / 'bag').exists()
