@@ -143,6 +143,13 @@ def test_layout_is_a_foxglove_layout():
     layout = json.loads(LAYOUT.read_text())
     assert set(layout) >= {'configById', 'layout', 'globalVariables', 'userNodes'}
     assert sorted(_panel_ids(layout['layout'])) == sorted(layout['configById'])
+    for panel_id, config in layout['configById'].items():
+        if panel_id.startswith('Plot!'):   # the Plot panel's enumerations, as Foxglove reads them
+            assert config['xAxisVal'] in {'timestamp', 'index', 'custom', 'currentCustom'}
+            assert config['legendDisplay'] in {'floating', 'top', 'left', 'none'}
+            assert all(p['timestampMethod'] in {'receiveTime', 'headerStamp'}
+                       and isinstance(p['enabled'], bool) for p in config['paths'])
+            assert (config['xAxisVal'] == 'custom') == ('xAxisPath' in config)
     titles = {c.get('title') for c in layout['configById'].values()}
     for wanted in ('Vertical ground force', 'Stroke', 'Fuselage acceleration', 'Rod 1 stress',
                    'Strut force and its parts', 'F1 per drop'):
