@@ -1,0 +1,88 @@
+"""The gear design problem as an SCM Problem: the one module that joins lg_ros.model and SCM.
+
+Designs q = [P0, A0, k2, c2] in the Table-3 box, with the gas volume set to its
+optimisation value (V0 = 6.5e-3 m^3, Table 3). Objectives F1..F4 (MODEL.md §6) are divided
+by |F(baseline)|, the baseline being the gear as loaded (Table 1, V0 = 6.88e-3 m^3), so the
+descent and the knee set work in normalised objective space (F2 = -eta stays negative).
+A failed drop (bottomed, diverged, non-finite) comes back ok=False and is never a Pareto
+point. The metrics of every design evaluated are kept for the output tables.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from lg_ros.model import (DESIGN_LOWER, DESIGN_NAMES, DESIGN_UPPER, DESIGN_V0, METRIC_NAMES,
+                          MODELS, OBJECTIVE_NAMES, TIRE_MODELS, Evaluation, GearParams,
+                          evaluate_designs)
+from lg_ros.errors import ConfigError, LgError
+
+
+class GearProblem:
+    """lg_ros.scm.Problem over the gear design q = [P0, A0, k2, c2]."""
+
+    design_names = DESIGN_NAMES
+    objective_names = OBJECTIVE_NAMES
+    metric_names = METRIC_NAMES
+
+    def __init__(self, params: GearParams, model: str = 'flexible', tire_model: str = 'hybrid',
+                 gas_volume: float = DESIGN_V0, lower: Sequence[float] = DESIGN_LOWER,
+                 upper: Sequence[float] = DESIGN_UPPER,
+                 evaluate_batch: Callable[..., Evaluation] | None = None) -> None:
+        # evaluate_batch: a stand-in for lg_ros.model.evaluate_designs (same signature and
+        # result), e.g. the optimiser node's evaluation over the simulators' ROS service.
+        self._evaluate_batch = evaluate_designs if evaluate_batch is None else evaluate_batch
+        if model not in MODELS:
+            raise ConfigError(f'model must be one of {", ".join(MODELS)}, got {model!r}')
+        if tire_model not in TIRE_MODELS:
+            raise ConfigError(f'tire_model must be one of {", ".join(TIRE_MODELS)}, '
+                              f'got {tire_model!r}')
+        self.model, self.tire_model = model, tire_model
+        self.lower = np.array(lower, dtype=float)
+        self.upper = np.array(upper, dtype=float)
+        self.baseline_params = params
+        self.params = params.replace(V0=float(gas_volume))
+        self.baseline_design = np.array([params.P0, params.A0, params.k2, params.c2])
+        base = self._evaluate_batch(params, self.baseline_design[None], model, tire_model)
+        if not base.ok[0]:
+            raise LgError(f'the baseline gear fails its drop ({base.errors[0]}); '
+                          'objectives cannot be normalised')
+        self.baseline_objectives = base.objectives[0].copy()
+        self.baseline_metrics = {k: float(v[0]) for k, v in base.metrics.items()}
+        self.scales = np.abs(self.baseline_objectives)
+        if not np.all(self.scales > 0):
+            raise LgError(f'a baseline objective is zero ({self.baseline_objectives}); '
+                          'it cannot normalise')
+        doc = {'params': self.params.to_dict(), 'model': model, 'tire_model': tire_model,
+               'scales': [float(s).hex() for s in self.scales]}
+        self.fingerprint = hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+        self._seen: dict[bytes, tuple[np.ndarray, bool, str]] = {}
+
+    def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised objectives (B, 4) and ok flags of a batch of designs (B, 4)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        ev = self._evaluate_batch(self.params, X, self.model, self.tire_model)
+        table = np.column_stack([ev.objectives] + [ev.metrics[name] for name in METRIC_NAMES])
+        for row, values, ok, error in zip(X, table, ev.ok, ev.errors):
+            self._seen[row.tobytes()] = (values, bool(ok), error)
+        return ev.objectives / self.scales, ev.ok.copy()
+
+    def describe(self, X: np.ndarray) -> dict[str, np.ndarray]:
+        """Physical objectives F1..F4, metrics, ok and error of designs X (simulating unseen ones).
+
+        A resumed run has not seen the designs it took from its checkpoint, so those few
+        (the Pareto points) are simulated again here.
+        """
+        X = np.ascontiguousarray(np.atleast_2d(X), dtype=float)
+        missing = [i for i, row in enumerate(X) if row.tobytes() not in self._seen]
+        if missing:
+            self.evaluate(X[missing])
+        rows = [self._seen[row.tobytes()] for row in X]
+        table = np.array([r[0] for r in rows]).reshape(len(X), 4 + len(METRIC_NAMES))
+        out = {name: table[:, j] for j, name in enumerate(OBJECTIVE_NAMES + METRIC_NAMES)}
+        out['ok'] = np.array([r[1] for r in rows], dtype=bool)
+        out['error'] = np.array([r[2] for r in rows], dtype=object)
+        return out

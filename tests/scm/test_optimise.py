@@ -1,0 +1,166 @@
+"""optimise(): batching, the cache, failed designs, determinism, checkpoints, progress."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lg_ros.errors import ConfigError
+from lg_ros.scm import PERIODIC, SINK, non_dominated, optimise
+
+from scm_problems import TwoPoints
+
+HERE = Path(__file__).resolve().parent
+
+
+def test_every_design_is_evaluated_once_and_only_in_batches():
+    p = TwoPoints()
+    r = optimise(p, 10, levels=2)
+    rows = np.concatenate(p.calls)
+    assert len({row.tobytes() for row in rows}) == len(rows) == r.n_evaluations
+    assert r.n_cache_hits > 0 and r.n_evaluated_here == r.n_evaluations and r.n_resumed == 0
+    # a handful of calls for ~1300 designs: centres, probes and Armijo trials per batch
+    assert len(p.calls) <= 4 * len(r.history) * 2
+    assert all(len(c) > 1 for c in p.calls)
+
+
+def test_result_shapes_history_and_classification():
+    p = TwoPoints()
+    r = optimise(p, (10, 8), levels=1)
+    assert r.cells_per_level[0] == 80 and len(r.history) == len(r.levels) == 2
+    assert r.history[1].divisions == (30, 24)
+    lv = r.levels[0]
+    assert lv.cells.size == 80 and set(np.unique(lv.kind)) <= {0, 1, 2}
+    assert r.history[0].periodic == np.count_nonzero(lv.kind == PERIODIC)
+    # level 1 studied exactly the children of level 0's periodic cells (plus expansions)
+    assert r.history[1].cells_mapped - r.history[1].expansion_cells == 9 * r.history[0].periodic
+    # the Pareto set is the non-dominated part of the last level's periodic centres
+    last = r.levels[-1]
+    cand = np.flatnonzero(last.kind == PERIODIC)
+    expect = last.centre_x[cand[non_dominated(last.centre_f[cand])]]
+    np.testing.assert_array_equal(r.pareto_x, expect)
+    assert np.all(r.pareto_x >= p.lower) and np.all(r.pareto_x <= p.upper)
+
+
+def test_levels_zero_is_the_coarse_grid_only():
+    r = optimise(TwoPoints(), 10, levels=0)
+    assert len(r.history) == 1 and r.history[0].divisions == (10, 10)
+
+
+class FailingRegion(TwoPoints):
+    """Designs with x0 in (0.35, 0.55) fail: part of the Pareto segment is infeasible."""
+
+    def evaluate(self, X):
+        F, ok = super().evaluate(X)
+        bad = (X[:, 0] > 0.35) & (X[:, 0] < 0.55)
+        F[bad] = np.nan
+        return F, ok & ~bad
+
+
+def test_failed_designs_are_never_pareto_points():
+    p = FailingRegion()
+    r = optimise(p, 10, levels=1)
+    assert len(r.pareto_x) > 0
+    assert not np.any((r.pareto_x[:, 0] > 0.35) & (r.pareto_x[:, 0] < 0.55))
+    assert np.all(np.isfinite(r.pareto_f))
+    # cells whose centre failed map to the sink
+    lv = r.levels[0]
+    failed = ~lv.centre_ok
+    assert failed.any() and np.all(lv.image[failed] == SINK)
+
+
+def test_two_runs_are_identical():
+    a = optimise(TwoPoints(a=(0.1, 0.2, 0.3), b=(0.9, 0.6, 0.7)), 8, levels=1)
+    b = optimise(TwoPoints(a=(0.1, 0.2, 0.3), b=(0.9, 0.6, 0.7)), 8, levels=1)
+    assert np.array_equal(a.pareto_x, b.pareto_x) and np.array_equal(a.pareto_f, b.pareto_f)
+    assert a.n_evaluations == b.n_evaluations and a.n_cache_hits == b.n_cache_hits
+
+
+def test_batch_size_does_not_change_the_answer():
+    a = optimise(TwoPoints(), 10, levels=1, batch_size=7)
+    b = optimise(TwoPoints(), 10, levels=1, batch_size=5000)
+    assert np.array_equal(a.pareto_x, b.pareto_x) and a.n_evaluations == b.n_evaluations
+
+
+def test_progress_reports_every_batch():
+    seen = []
+    optimise(TwoPoints(), 10, levels=1, batch_size=16, progress=seen.append)
+    assert seen[0].level == 0 and seen[0].cells_done == 16 and seen[0].n_levels == 2
+    assert [s.cells_done for s in seen if s.level == 0][-1] == 100
+    assert seen[-1].level == 1 and seen[-1].cells_done == seen[-1].cells_total
+    evals = [s.evaluations for s in seen]
+    assert evals == sorted(evals) and evals[-1] > 0
+
+
+def test_checkpoint_resume_in_process_and_refusal(tmp_path):
+    ck = tmp_path / 'run.npz'
+    first = optimise(TwoPoints(), 10, levels=1, checkpoint=str(ck))
+    assert ck.exists() and not (tmp_path / 'run.npz.tmp').exists()
+    p = TwoPoints()
+    again = optimise(p, 10, levels=1, checkpoint=str(ck))
+    assert p.calls == [] and again.n_resumed == first.n_evaluations
+    assert np.array_equal(again.pareto_x, first.pareto_x)
+    assert again.n_cache_hits == first.n_cache_hits
+    with pytest.raises(ConfigError, match='different settings'):
+        optimise(TwoPoints(), 10, levels=2, checkpoint=str(ck))
+    with pytest.raises(ConfigError, match='different settings'):
+        optimise(TwoPoints(a=(0.1, 0.1)), 10, levels=1, checkpoint=str(ck))
+    (tmp_path / 'junk.npz').write_bytes(b'not a checkpoint')
+    with pytest.raises(ConfigError, match='not a readable'):
+        optimise(TwoPoints(), 10, checkpoint=str(tmp_path / 'junk.npz'))
+
+
+def _batches(log: Path) -> list[set[bytes]]:
+    out = []
+    for line in log.read_text().splitlines():
+        if line.strip():
+            v = np.array([float.fromhex(t) for t in line.split()]).reshape(-1, 3)
+            out.append({row.tobytes() for row in v})
+    return out
+
+
+@pytest.mark.parametrize('kill_after_level1_lines', [0, 3])
+def test_sigkill_mid_level_then_resume_gives_the_same_set(tmp_path, kill_after_level1_lines):
+    ck, log1, log2 = tmp_path / 'ck.npz', tmp_path / 'log1.txt', tmp_path / 'log2.txt'
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(HERE), str(HERE.parents[1])]))
+    driver = [sys.executable, str(HERE / 'resume_driver.py'), str(ck)]
+    proc = subprocess.Popen(driver + [str(log1), str(tmp_path / 'r1.npz')], env=env,
+                            stdout=subprocess.PIPE, text=True)
+    seen = 0
+    deadline = time.monotonic() + 120
+    for line in proc.stdout:                       # kill once level 1 is under way
+        if line.startswith('level 1'):
+            seen += 1
+            if seen > kill_after_level1_lines:
+                break
+        assert time.monotonic() < deadline
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL and not (tmp_path / 'r1.npz').exists()
+    with np.load(ck) as data:
+        checkpointed = {row.tobytes() for row in data['X']}
+    first = _batches(log1)
+    assert checkpointed and checkpointed <= set().union(*first)
+
+    subprocess.run(driver + [str(log2), str(tmp_path / 'r2.npz')], env=env, check=True,
+                   stdout=subprocess.DEVNULL, timeout=300)
+    resumed = np.load(tmp_path / 'r2.npz')
+    sys.path.insert(0, str(HERE))
+    from resume_driver import SETTINGS
+    reference = optimise(TwoPoints(a=(0.2, 0.3, 0.4), b=(0.8, 0.7, 0.5)), **SETTINGS)
+    assert np.array_equal(resumed['pareto_x'], reference.pareto_x)
+    assert np.array_equal(resumed['pareto_f'], reference.pareto_f)
+    assert int(resumed['n_evaluations']) == reference.n_evaluations
+    assert int(resumed['n_cache_hits']) == reference.n_cache_hits
+    second = set().union(*_batches(log2))
+    # nothing checkpointed is evaluated again; the resumed run does exactly the rest
+    assert not (second & checkpointed)
+    assert len(second) + len(checkpointed) == reference.n_evaluations
+    # the only designs evaluated twice are those of the batch in flight at the kill
+    in_flight = set().union(*first) - checkpointed
+    assert in_flight <= first[-1]
+    assert second & set().union(*first) == in_flight
