@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from lg_ros.model import integrator as core
+from lg_ros.model import laws
 from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
 from lg_ros.model.params import GearParams
 from lg_ros.model.structure import MODELS, Structure, build_structure, initial_displacement, \
@@ -28,8 +29,13 @@ METRIC_UNITS: dict[str, str] = {'efficiency': '-', 'peak_tire_force': 'N',
                                 'peak_acceleration': 'm/s^2', 'settling_time': 's',
                                 'final_displacement': 'm'}
 
-# Integrator step, s. Chosen by measured accuracy against the Radau reference (see README).
-STEP = 1e-4
+# Integrator steps (measured against the Radau reference, see README "Simulating a drop"):
+# STEP/FINE_SUBSTEPS = 25 us for FINE_WINDOW after touchdown and after every switch, where a
+# force jump sets the rods ringing at kHz; STEP = 1 ms elsewhere (L-stable, so the ringing
+# left over is damped rather than aliased). Objectives and outputs live on the STEP grid.
+STEP = 1e-3
+FINE_SUBSTEPS = 40
+FINE_WINDOW = 3e-3
 
 _TIRE_CODES = {'linear': core.TIRE_LINEAR, 'hertz': core.TIRE_HERTZ, 'hybrid': core.TIRE_HYBRID}
 _METRIC_INDEX = {'efficiency': core.M_EFFICIENCY, 'peak_tire_force': core.M_PEAK_TIRE,
@@ -52,26 +58,26 @@ def _check_model(model: str, tire_model: str | None) -> str:
 
 def pack_parameters(p: GearParams) -> np.ndarray:
     """The integrator's parameter vector for one gear (design included)."""
-    v = np.empty(core.N_PARAMS)
-    v[core.I_PRELOAD] = p.P0 * p.A
-    v[core.I_V0] = p.V0
-    v[core.I_A] = p.A
-    v[core.I_GAMMA] = p.gamma
-    v[core.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * p.A0) ** 2)
-    v[core.I_KM] = p.km
-    v[core.I_KN] = p.kn
-    v[core.I_KSTOP] = p.k_stop
-    v[core.I_CSTOP] = p.c_stop
-    v[core.I_SMAX] = p.s_max
-    v[core.I_K2] = p.k2
-    v[core.I_C2] = p.c2
-    v[core.I_KH] = p.hertz_stiffness
-    v[core.I_EXP] = p.e
-    v[core.I_LN] = 3.0 * (1.0 - p.eps ** 2) / 4.0
-    v[core.I_HYST] = p.switch_hysteresis
-    v[core.I_VIMP_MIN] = p.v_imp_min
-    v[core.I_SINK] = p.v0
-    v[core.I_BAND] = p.settle_band
+    v = np.empty(laws.N_PARAMS)
+    v[laws.I_PRELOAD] = p.P0 * p.A
+    v[laws.I_V0] = p.V0
+    v[laws.I_A] = p.A
+    v[laws.I_GAMMA] = p.gamma
+    v[laws.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * p.A0) ** 2)
+    v[laws.I_KM] = p.km
+    v[laws.I_KN] = p.kn
+    v[laws.I_KSTOP] = p.k_stop
+    v[laws.I_CSTOP] = p.c_stop
+    v[laws.I_SMAX] = p.s_max
+    v[laws.I_K2] = p.k2
+    v[laws.I_C2] = p.c2
+    v[laws.I_KH] = p.hertz_stiffness
+    v[laws.I_EXP] = p.e
+    v[laws.I_LN] = 3.0 * (1.0 - p.eps ** 2) / 4.0
+    v[laws.I_HYST] = p.switch_hysteresis
+    v[laws.I_VIMP_MIN] = p.v_imp_min
+    v[laws.I_SINK] = p.v0
+    v[laws.I_BAND] = p.settle_band
     return v
 
 
@@ -80,10 +86,10 @@ def _design_rows(p: GearParams, designs: np.ndarray) -> np.ndarray:
     base = pack_parameters(p)
     rows = np.repeat(base[None, :], designs.shape[0], axis=0)
     P0, A0, k2, c2 = designs.T
-    rows[:, core.I_PRELOAD] = P0 * p.A
-    rows[:, core.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * A0) ** 2)
-    rows[:, core.I_K2] = k2
-    rows[:, core.I_C2] = c2
+    rows[:, laws.I_PRELOAD] = P0 * p.A
+    rows[:, laws.I_OIL] = p.rho_oil * p.A ** 3 / (2.0 * (p.xi * A0) ** 2)
+    rows[:, laws.I_K2] = k2
+    rows[:, laws.I_C2] = c2
     return rows
 
 
@@ -201,7 +207,7 @@ def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
     rec = np.full((rows, core.N_REC_FIXED + 3 * n), np.nan)
     metrics = np.empty(core.N_METRICS)
     status = core.drop_one(*prob.arrays, pack_parameters(p), _TIRE_CODES[tire], STEP,
-                           prob.nsteps, False, every, rec, metrics)
+                           prob.nsteps, FINE_SUBSTEPS, FINE_WINDOW, False, every, rec, metrics)
     ok = status == core.OK
     u = rec[:, core.N_REC_FIXED:core.N_REC_FIXED + n]
     v = rec[:, core.N_REC_FIXED + n:core.N_REC_FIXED + 2 * n]
@@ -278,4 +284,4 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
     u_inits = np.zeros((designs.shape[0], n))
     u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
     core.drop_batch(*prob.arrays[:-1], u_inits, rows, _TIRE_CODES[tire], STEP, prob.nsteps,
-                    True, metrics, status)
+                    FINE_SUBSTEPS, FINE_WINDOW, True, metrics, status)

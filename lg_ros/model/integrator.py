@@ -1,167 +1,112 @@
 """The compiled drop integrator shared by `simulate_drop` and `evaluate_designs`.
 
-Newmark average acceleration (trapezoidal, A-stable, no numerical damping) with a constant
-step. M, C, K are design-independent, so S = M + h/2 C + h^2/4 K is inverted once per gear.
-The nonlinear forces g = [Fs, Ft] enter through f = -B g, which makes the end-of-step state
-affine in g:  z = z_lin - h^2/4 Q g,  zdot = zdot_lin - h/2 Q g,  Q = B^T S^-1 B (2x2).
-Newton therefore solves for 2 unknowns per step, whatever the number of DOF.
+Scheme: Bathe's composite step (a trapezoidal half step, then a 3-point backward difference
+over the whole step), second order and L-stable, with a constant step. Why not plain
+trapezoidal: in the flexible model the strut's oil damper and the stops' damper act between
+rod-end nodes of a few kilograms, which makes relaxation modes of 1e5 1/s; the trapezoidal
+rule keeps them ringing step to step (the strut force then alternates by tens of kN), while
+the backward difference annihilates them like the true dynamics does.
 
-Non-smooth points (strut regime s = 0 / s = s_max, touchdown, separation, the end of a hybrid
-impact episode) are located by linear interpolation inside the step, and the step is split
-there: the first part runs with the old law, the law switches, the rest runs with the new
-one. The acceleration is made consistent with the new law at the switch, and peaks include
-the force right after it.
+M, C, K are design-independent, so both stage matrices are inverted once per gear. The
+nonlinear forces g = [Fs, Ft] enter through f = -B g, which makes every stage's end state
+affine in g:  z = z_lin - b Q g,  zdot = zdot_lin - c Q g  (Q = B^T S^-1 B, 2x2). Newton
+therefore solves for 2 unknowns per stage, whatever the number of DOF.
+
+Non-smooth points (strut regime at s = 0 / s = s_max, touchdown, separation, the end of a
+hybrid impact episode) are located inside the step by regula falsi on the step fraction and
+the step is split there: the first part runs with the old law, the law switches, the rest
+runs with the new one. The acceleration is made consistent with the new law at the switch,
+and peaks include the forces just before and just after it.
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit, prange
 
-# --- per-design parameter vector (built by lg_ros.model.drop.pack_parameters) ---
-I_PRELOAD = 0      # P0*A, N
-I_V0 = 1           # air volume, m^3
-I_A = 2            # pneumatic area, m^2
-I_GAMMA = 3
-I_OIL = 4          # rho_oil*A^3/(2*(xi*A0)^2), N*s^2/m^2
-I_KM = 5
-I_KN = 6
-I_KSTOP = 7
-I_CSTOP = 8
-I_SMAX = 9
-I_K2 = 10
-I_C2 = 11
-I_KH = 12          # Hertz stiffness, N/m^e
-I_EXP = 13         # Hertz exponent e
-I_LN = 14          # 3*(1 - eps^2)/4; Lankarani-Nikravesh c = I_LN/v_imp
-I_HYST = 15        # switch hysteresis h, m
-I_VIMP_MIN = 16
-I_SINK = 17        # v0, m/s
-I_BAND = 18        # settle band, -
-N_PARAMS = 19
+from lg_ros.model.laws import (I_BAND, I_HYST, I_LN, I_PRELOAD, I_SINK, I_SMAX, I_VIMP_MIN,
+                               LAW_HERTZ, LAW_LINEAR, LAW_NONE, STRUT_BOTTOM_STOP,
+                               STRUT_EXTENSION_STOP, STRUT_FREE, strut_law, strut_parts,
+                               tire_law)
 
-# --- tire_model codes, and the law in use (recorded as tire_mode; 0 = not in contact) ---
-TIRE_LINEAR, TIRE_HERTZ, TIRE_HYBRID = 0, 1, 2
-LAW_NONE, LAW_LINEAR, LAW_HERTZ = 0, 1, 2
+TIRE_LINEAR, TIRE_HERTZ, TIRE_HYBRID = 0, 1, 2      # tire_model codes
 
-# --- strut regimes ---
-STRUT_EXTENSION_STOP, STRUT_FREE, STRUT_BOTTOM_STOP = 0, 1, 2
+OK, BOTTOMED, NONFINITE, NEWTON_FAILED, DIVERGED = 0, 1, 2, 3, 4   # drop status
 
-# --- status codes ---
-OK, BOTTOMED, NONFINITE, NEWTON_FAILED, DIVERGED = 0, 1, 2, 3, 4
-
-# --- metrics vector ---
+# metrics vector
 M_F1, M_EFFICIENCY, M_F3, M_SETTLING, M_PEAK_TIRE, M_PEAK_STRUT, M_MAX_STROKE = 0, 1, 2, 3, 4, 5, 6
 M_PEAK_ACC, M_FINAL_U0, M_LAW_SWITCHES, M_EVENTS, M_NEWTON_MAX, M_FAIL_TIME = 7, 8, 9, 10, 11, 12
 N_METRICS = 13
 
-# --- recorded columns (then u, v, a with n columns each) ---
+# recorded columns (then u, v, a with n columns each)
 R_T, R_FS, R_FA, R_FL, R_FF, R_FT, R_S, R_SD, R_D, R_DD, R_MODE, R_LAW = range(12)
 N_REC_FIXED = 12
 
 NEWTON_MAX_ITER = 40
-NEWTON_RTOL = 1e-10        # residual tolerance, relative to P0*A
-NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent
-MAX_SPLITS = 8          # event splits per step; beyond, the event applies at the step end
+NEWTON_RTOL = 1e-10        # force residual tolerance, relative to P0*A
+NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent above NEWTON_RTOL
+LOCATE_MAX_ITER = 40       # regula falsi iterations to locate a switch
+LOCATE_TOL = 1e-12         # m: located when |s - level| or |d - level| is below this
+MAX_SPLITS = 8             # switches per step; beyond, a switch applies at the step end
 DIVERGED_DISPLACEMENT = 100.0   # m: a state this far from touchdown is a diverged drop
 
 _EV_NONE, _EV_STRUT, _EV_SEPARATION, _EV_TOUCHDOWN, _EV_EPISODE_END = 0, 1, 2, 3, 4
 
-
-@njit(cache=True)
-def strut_law(s, sd, regime, p):
-    """Fs and its partials (s, sd), with the parts Fa, Fl, Ff (MODEL.md §3)."""
-    if regime == STRUT_EXTENSION_STOP:
-        f = p[I_PRELOAD] + p[I_KSTOP] * s + p[I_CSTOP] * sd
-        return f, p[I_KSTOP], p[I_CSTOP], p[I_PRELOAD], 0.0, 0.0
-    smax = p[I_SMAX]
-    sc = s if s < smax else smax
-    gap = p[I_V0] - p[I_A] * sc
-    ratio = (p[I_V0] / gap) ** p[I_GAMMA]
-    fa = p[I_PRELOAD] * ratio
-    dfa = fa * p[I_GAMMA] * p[I_A] / gap if s < smax else 0.0
-    asd = abs(sd)
-    fl = p[I_OIL] * sd * asd
-    ff = p[I_KM] * sd + p[I_KN] * sd * asd
-    f = fa + fl + ff
-    df_s = dfa
-    df_sd = 2.0 * (p[I_OIL] + p[I_KN]) * asd + p[I_KM]
-    if regime == STRUT_BOTTOM_STOP:
-        f += p[I_KSTOP] * (s - smax) + p[I_CSTOP] * sd
-        df_s += p[I_KSTOP]
-        df_sd += p[I_CSTOP]
-    return f, df_s, df_sd, fa, fl, ff
-
-
-@njit(cache=True)
-def tire_law(d, dd, contact, law, c_hertz, p):
-    """Ft >= 0 and its partials (d, dd) for the law in use (MODEL.md §3)."""
-    if not contact:
-        return 0.0, 0.0, 0.0
-    if law == LAW_LINEAR:
-        f = p[I_K2] * d + p[I_C2] * dd
-        if f <= 0.0:
-            return 0.0, 0.0, 0.0
-        return f, p[I_K2], p[I_C2]
-    if d <= 0.0:
-        return 0.0, 0.0, 0.0
-    e = p[I_EXP]
-    spring = p[I_KH] * d ** e
-    damp = 1.0 + c_hertz * dd
-    f = spring * damp
-    if f <= 0.0:
-        return 0.0, 0.0, 0.0
-    return f, e * spring / d * damp, spring * c_hertz
+# accumulator slots (objectives on the integrator's own stage points)
+_A_F1, _A_WORK, _A_FS_RUNNING, _A_MAX_STROKE, _A_WORK_AT_MAX, _A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
+_A_PEAK_FT, _A_PEAK_FS, _A_PEAK_ACC, _A_PEAK_SIG1 = 6, 7, 8, 9
+_N_ACC = 10
 
 
 @njit(cache=True)
 def step_matrices(mass, damping, stiffness, gravity, coupling, h):
-    """S^-1 C, S^-1 K, S^-1 F_g, P = S^-1 B and Q = B^T P for a step h."""
-    s = mass + 0.5 * h * damping + 0.25 * h * h * stiffness
-    s_inv = np.linalg.inv(s)
-    p_mat = s_inv @ coupling
-    return s_inv @ damping, s_inv @ stiffness, s_inv @ gravity, p_mat, coupling.T @ p_mat
+    """Stage operators of a step h, packed in one array ops (2, n + 2, 2n + 3).
+
+    Stage 0 (trapezoidal over h/2, S0 = M + h/4 C + h^2/16 K): [S0^-1 C, S0^-1 K, S0^-1 F_g,
+    S0^-1 B] in rows :n and Q0 = B^T S0^-1 B in rows n:, columns :2. Stage 1 (BDF over
+    (0, h/2, h), c = 3/h, S1 = c^2 M + c C + K): [S1^-1 M, S1^-1 C, S1^-1 F_g, S1^-1 B], Q1.
+    """
+    n = mass.shape[0]
+    ops = np.zeros((2, n + 2, 2 * n + 3))
+    h1 = 0.5 * h
+    c3 = 3.0 / h
+    for stage in range(2):
+        if stage == 0:
+            inv = np.linalg.inv(mass + 0.5 * h1 * damping + 0.25 * h1 * h1 * stiffness)
+            first, second = inv @ damping, inv @ stiffness
+        else:
+            inv = np.linalg.inv(c3 * c3 * mass + c3 * damping + stiffness)
+            first, second = inv @ mass, inv @ damping
+        pm = inv @ coupling
+        ops[stage, :n, :n] = first
+        ops[stage, :n, n:2 * n] = second
+        ops[stage, :n, 2 * n] = inv @ gravity
+        ops[stage, :n, 2 * n + 1:] = pm
+        ops[stage, n:, :2] = coupling.T @ pm
+    return ops
 
 
 @njit(cache=True)
 def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact, law, ch, p):
-    s = zl0 - b * (q[0, 0] * g0 + q[0, 1] * g1)
-    d = zl1 - b * (q[1, 0] * g0 + q[1, 1] * g1)
-    sd = zdl0 - c * (q[0, 0] * g0 + q[0, 1] * g1)
-    dd = zdl1 - c * (q[1, 0] * g0 + q[1, 1] * g1)
-    fs, fs_s, fs_sd, _, _, _ = strut_law(s, sd, rs, p)
-    ft, ft_d, ft_dd = tire_law(d, dd, contact, law, ch, p)
-    return g0 - fs, g1 - ft, fs_s * b + fs_sd * c, ft_d * b + ft_dd * c, fs, ft
+    w0 = q[0, 0] * g0 + q[0, 1] * g1
+    w1 = q[1, 0] * g0 + q[1, 1] * g1
+    fs, fs_s, fs_sd = strut_law(zl0 - b * w0, zdl0 - c * w0, rs, p)
+    ft, ft_d, ft_dd = tire_law(zl1 - b * w1, zdl1 - c * w1, contact, law, ch, p)
+    return g0 - fs, g1 - ft, fs_s * b + fs_sd * c, ft_d * b + ft_dd * c
 
 
 @njit(cache=True)
-def advance(u, v, a, g_guess0, g_guess1, h, ct, kt, f0, pm, q, coupling, rs, contact, law, ch,
-            p, force_scale, u1, v1, a1):
-    """One Newmark step of length h into (u1, v1, a1); returns (iterations or -1, Fs, Ft)."""
-    n = u.shape[0]
-    b = 0.25 * h * h
-    c = 0.5 * h
-    for i in range(n):
-        u1[i] = u[i] + h * v[i] + b * a[i]      # predictors u*, v*
-        v1[i] = v[i] + c * a[i]
-    zl0 = zl1 = zdl0 = zdl1 = 0.0
-    for i in range(n):
-        acc = f0[i]
-        for j in range(n):
-            acc -= ct[i, j] * v1[j] + kt[i, j] * u1[j]
-        a1[i] = acc                              # a_lin
-        zl0 += coupling[i, 0] * (u1[i] + b * acc)
-        zl1 += coupling[i, 1] * (u1[i] + b * acc)
-        zdl0 += coupling[i, 0] * (v1[i] + c * acc)
-        zdl1 += coupling[i, 1] * (v1[i] + c * acc)
-    g0, g1 = g_guess0, g_guess1
-    r0, r1, al0, al1, fs, ft = _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact,
-                                         law, ch, p)
-    tol = NEWTON_RTOL * force_scale
+def _solve(zl0, zl1, zdl0, zdl1, b, c, q, g0, g1, rs, contact, law, ch, p, scale):
+    """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g.
+
+    Returns (iterations, Fs, Ft); iterations = -1 when it failed.
+    """
+    tol = NEWTON_RTOL * scale
+    r0, r1, al0, al1 = _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact, law, ch, p)
     norm = max(abs(r0), abs(r1))
     iterations = 0
     while norm > tol:
         if iterations >= NEWTON_MAX_ITER:
-            return -1, fs, ft
+            return -1, g0, g1
         iterations += 1
         j00 = 1.0 + al0 * q[0, 0]
         j01 = al0 * q[0, 1]
@@ -170,30 +115,100 @@ def advance(u, v, a, g_guess0, g_guess1, h, ct, kt, f0, pm, q, coupling, rs, con
         det = j00 * j11 - j01 * j10
         dg0 = (j11 * r0 - j01 * r1) / det
         dg1 = (j00 * r1 - j10 * r0) / det
+        if max(abs(dg0), abs(dg1)) <= tol:   # quadratic convergence: done after this update
+            return iterations, g0 - dg0, g1 - dg1
         lam = 1.0
+        t0 = g0 - dg0
+        t1 = g1 - dg1
         for _ in range(30):   # backtrack on the residual: the laws have kinks
             t0 = g0 - lam * dg0
             t1 = g1 - lam * dg1
-            tr0, tr1, tal0, tal1, tfs, tft = _residual(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q, rs,
-                                                       contact, law, ch, p)
+            tr0, tr1, tal0, tal1 = _residual(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact,
+                                             law, ch, p)
             tnorm = max(abs(tr0), abs(tr1))
             if tnorm < norm or tnorm <= tol:
                 break
             lam *= 0.5
         if not tnorm < norm and tnorm > tol:
-            # No descent left: round-off floor. Accept it if it is still tiny.
-            if norm <= NEWTON_STALL_RTOL * force_scale:
-                break
-            return -1, fs, ft
-        g0, g1, r0, r1, al0, al1, fs, ft, norm = t0, t1, tr0, tr1, tal0, tal1, tfs, tft, tnorm
-        if not (norm < 1e300):
-            return -1, fs, ft
-    for i in range(n):
-        acc = a1[i] - pm[i, 0] * g0 - pm[i, 1] * g1
-        a1[i] = acc
-        u1[i] += b * acc
-        v1[i] += c * acc
+            if norm <= NEWTON_STALL_RTOL * scale:   # round-off floor
+                return iterations, g0, g1
+            return -1, g0, g1
+        g0, g1, r0, r1, al0, al1, norm = t0, t1, tr0, tr1, tal0, tal1, tnorm
     return iterations, g0, g1
+
+
+@njit(cache=True)
+def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact, law, ch, p,
+            scale, um, vm, am, u1, v1, a1, gout):
+    """One composite step of length h from (u, v, a) with forces g (dg_prev: their change
+    over the previous step, to predict the Newton start).
+
+    Writes the mid point (um, vm, am), the end (u1, v1, a1) and gout = [Fs_m, Ft_m, Fs, Ft].
+    Returns the Newton iterations of both stages, or -1 if either failed.
+    """
+    n = u.shape[0]
+    q1 = mats[0, n:, :2]
+    q2 = mats[1, n:, :2]
+    h1 = 0.5 * h
+    b = 0.25 * h1 * h1
+    c = 0.5 * h1
+    # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
+    for i in range(n):
+        um[i] = u[i] + h1 * v[i] + b * a[i]
+        vm[i] = v[i] + c * a[i]
+    zl0 = zl1 = zdl0 = zdl1 = 0.0
+    for i in range(n):
+        acc = mats[0, i, 2 * n]
+        for j in range(n):
+            acc -= mats[0, i, j] * vm[j] + mats[0, i, n + j] * um[j]
+        am[i] = acc
+        x = um[i] + b * acc
+        xd = vm[i] + c * acc
+        zl0 += coupling[i, 0] * x
+        zl1 += coupling[i, 1] * x
+        zdl0 += coupling[i, 0] * xd
+        zdl1 += coupling[i, 1] * xd
+    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, q1, g0 + 0.5 * dg_prev0,
+                           g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
+    if it1 < 0:
+        return -1
+    for i in range(n):
+        acc = am[i] - mats[0, i, 2 * n + 1] * gm0 - mats[0, i, 2 * n + 2] * gm1
+        am[i] = acc
+        um[i] += b * acc
+        vm[i] += c * acc
+    # Stage 2, BDF over (t, t + h/2, t + h): v1 = pv + c3 u1, a1 = pa + c3 v1.
+    c1 = 1.0 / h
+    c2 = -4.0 / h
+    c3 = 3.0 / h
+    for i in range(n):
+        v1[i] = c1 * u[i] + c2 * um[i]     # pv
+        a1[i] = c1 * v[i] + c2 * vm[i]     # pa
+    zl0 = zl1 = zdl0 = zdl1 = 0.0
+    for i in range(n):
+        x = mats[1, i, 2 * n]
+        for j in range(n):
+            x -= mats[1, i, j] * (a1[j] + c3 * v1[j]) + mats[1, i, n + j] * v1[j]
+        u1[i] = x
+        xd = v1[i] + c3 * x
+        zl0 += coupling[i, 0] * x
+        zl1 += coupling[i, 1] * x
+        zdl0 += coupling[i, 0] * xd
+        zdl1 += coupling[i, 1] * xd
+    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, q2, 2.0 * gm0 - g0, 2.0 * gm1 - g1,
+                           rs, contact, law, ch, p, scale)
+    if it2 < 0:
+        return -1
+    for i in range(n):
+        x = u1[i] - mats[1, i, 2 * n + 1] * ge0 - mats[1, i, 2 * n + 2] * ge1
+        u1[i] = x
+        v1[i] += c3 * x
+        a1[i] += c3 * v1[i]
+    gout[0] = gm0
+    gout[1] = gm1
+    gout[2] = ge0
+    gout[3] = ge1
+    return it1 + it2
 
 
 @njit(cache=True)
@@ -201,8 +216,7 @@ def _fraction(x0, x1, level):
     """Where in [0, 1] the linear interpolant from x0 to x1 crosses level."""
     if x1 == x0:
         return 1.0
-    f = (level - x0) / (x1 - x0)
-    return min(max(f, 0.0), 1.0)
+    return min(max((level - x0) / (x1 - x0), 0.0), 1.0)
 
 
 @njit(cache=True)
@@ -222,253 +236,78 @@ def _stress1(st_u, st_a, st_misc, u, a, fs, ft):
 
 
 @njit(cache=True)
-def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_misc, u_init, p,
-             tire_model, dt, nsteps, stop_on_bottom, rec_every, rec, metrics):
-    """Integrate one drop from touchdown to nsteps*dt. Fills metrics; returns a status code.
+def _visit(acc, s, fs, ft, a0, sig1):
+    """Peaks and the efficiency bookkeeping at one point of the drop."""
+    if fs > acc[_A_FS_RUNNING]:
+        acc[_A_FS_RUNNING] = fs
+    if s > acc[_A_MAX_STROKE]:
+        acc[_A_MAX_STROKE] = s
+        acc[_A_WORK_AT_MAX] = acc[_A_WORK]
+        acc[_A_FS_AT_MAX] = acc[_A_FS_RUNNING]
+    acc[_A_PEAK_FT] = max(acc[_A_PEAK_FT], ft)
+    acc[_A_PEAK_FS] = max(acc[_A_PEAK_FS], fs)
+    acc[_A_PEAK_ACC] = max(acc[_A_PEAK_ACC], abs(a0))
+    acc[_A_PEAK_SIG1] = max(acc[_A_PEAK_SIG1], abs(sig1))
 
-    rec_every > 0 records every rec_every-th step into rec (N_REC_FIXED + 3n columns).
+
+@njit(cache=True)
+def _integrate(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new):
+    """Trapezoids of a^2 dt and of Fs ds (both clipped at 0) over one stage of length h."""
+    acc[_A_F1] += 0.5 * h * (a0_old * a0_old + a0_new * a0_new)
+    acc[_A_WORK] += 0.5 * (max(fs_old, 0.0) + max(fs_new, 0.0)) * (max(s_new, 0.0)
+                                                                   - max(s_old, 0.0))
+
+
+@njit(cache=True)
+def _hermite_extreme(d0, dd0, d1, dd1, h):
+    """Value at the interior stationary point of the cubic Hermite interpolant of d over a
+    step (d0, dd0) -> (d1, dd1), or d1 if dd keeps its sign. Keeps the running max/min of
+    the hybrid logic from lagging by d''h^2/8 on coarse steps."""
+    if (dd0 > 0.0) == (dd1 > 0.0) or dd0 == 0.0:
+        return d1
+    m0 = h * dd0
+    m1 = h * dd1
+    qa = 6.0 * (d0 - d1) + 3.0 * (m0 + m1)
+    qb = 6.0 * (d1 - d0) - 4.0 * m0 - 2.0 * m1
+    if abs(qa) < 1e-300:
+        th = -m0 / qb
+    else:
+        disc = max(qb * qb - 4.0 * qa * m0, 0.0)
+        root = np.sqrt(disc)
+        th = (-qb + root) / (2.0 * qa)
+        if not 0.0 <= th <= 1.0:
+            th = (-qb - root) / (2.0 * qa)
+    if not 0.0 <= th <= 1.0:
+        return d1
+    t2 = th * th
+    t3 = t2 * th
+    return ((2 * t3 - 3 * t2 + 1) * d0 + (t3 - 2 * t2 + th) * m0 + (-2 * t3 + 3 * t2) * d1
+            + (t3 - t2) * m1)
+
+
+@njit(cache=True)
+def _episode(ep, d0, dd0, d, dd, h, hyst, tire_model):
+    """Force-neutral hybrid-episode bookkeeping over a step ending at d (MODEL.md §3).
+
+    ep = [in_episode, phase, running max, running min, flew]. The end of an episode changes
+    the law only for `hybrid`, where it is a located switch; for `hertz` it is noted here.
     """
-    n = mass.shape[0]
-    ct, kt, f0, pm, q = step_matrices(mass, damping, stiffness, gravity, coupling, dt)
-    minv_b = minv @ coupling
-    u = u_init.copy()
-    v = np.full(n, p[I_SINK])
-    a = np.zeros(n)
-    u1 = np.empty(n)
-    v1 = np.empty(n)
-    a1 = np.empty(n)
-    u0_hist = np.empty(nsteps + 1)
-    for i in range(N_METRICS):
-        metrics[i] = np.nan
-    force_scale = p[I_PRELOAD] + 1.0
-    hyst = p[I_HYST]
-    smax = p[I_SMAX]
-
-    # Regimes and hybrid-episode state (MODEL.md §3-§4).
-    s = _z(coupling, u, 0)
-    sd = _z(coupling, v, 0)
-    d = _z(coupling, u, 1)
-    dd = _z(coupling, v, 1)
-    rs = STRUT_EXTENSION_STOP if s <= 0.0 else (STRUT_FREE if s <= smax else STRUT_BOTTOM_STOP)
-    contact = True
-    law = LAW_LINEAR if tire_model == TIRE_LINEAR else LAW_HERTZ
-    in_episode = tire_model != TIRE_LINEAR
-    phase = 0
-    d_max = d
-    d_min = d
-    flew = False
-    ch = p[I_LN] / max(p[I_SINK], p[I_VIMP_MIN])
-    bottomed = rs == STRUT_BOTTOM_STOP
-
-    fs, _, _, fa, fl, ff = strut_law(s, sd, rs, p)
-    ft, _, _ = tire_law(d, dd, contact, law, ch, p)
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += minv[i, j] * (gravity[j] - damping[j, :] @ v - stiffness[j, :] @ u
-                                 - coupling[j, 0] * fs - coupling[j, 1] * ft)
-        a[i] = acc
-
-    # Objective accumulators, all on the integrator's own (sub)steps.
-    f1 = 0.0
-    work = 0.0
-    peak_fs_running = max(fs, 0.0)
-    max_stroke = s
-    work_at_max = 0.0
-    peak_fs_at_max = peak_fs_running
-    peak_ft = ft
-    peak_fs = fs
-    peak_acc = abs(a[0])
-    sig1 = _stress1(st_u, st_a, st_misc, u, a, fs, ft)
-    peak_sig1 = abs(sig1)
-    law_switches = 0
-    events = 0
-    newton_max = 0
-    status = OK
-    u0_hist[0] = u[0]
-    if rec_every > 0:
-        _record(rec, 0, 0.0, fs, fa, fl, ff, ft, s, sd, d, dd, law if contact else LAW_NONE,
-                law, u, v, a)
-    if bottomed and stop_on_bottom:
-        status = BOTTOMED
-        nsteps = 0
-
-    base_h = dt
-    for k in range(1, nsteps + 1):
-        remaining = 1.0
-        splits = 0
-        while remaining > 1e-12:
-            h = remaining * base_h
-            if remaining == 1.0:
-                sct, skt, sf0, spm, sq = ct, kt, f0, pm, q
-            else:
-                sct, skt, sf0, spm, sq = step_matrices(mass, damping, stiffness, gravity,
-                                                       coupling, h)
-            it, g0, g1 = advance(u, v, a, fs, ft, h, sct, skt, sf0, spm, sq, coupling, rs,
-                                 contact, law, ch, p, force_scale, u1, v1, a1)
-            if it < 0:
-                status = NEWTON_FAILED
-                break
-            s_new = _z(coupling, u1, 0)
-            d_new = _z(coupling, u1, 1)
-
-            # The earliest non-smooth point inside this step, if any.
-            theta = 2.0
-            event = _EV_NONE
-            target = rs
-            if rs == STRUT_EXTENSION_STOP and s_new > 0.0:
-                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_FREE
-            elif rs == STRUT_FREE and s_new <= 0.0:
-                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_EXTENSION_STOP
-            elif rs == STRUT_FREE and s_new > smax:
-                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_BOTTOM_STOP
-            elif rs == STRUT_BOTTOM_STOP and s_new <= smax:
-                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_FREE
-            if contact and d_new <= 0.0:
-                th = _fraction(d, d_new, 0.0)
-                if th < theta:
-                    theta, event = th, _EV_SEPARATION
-            elif not contact and d_new > 0.0:
-                th = _fraction(d, d_new, 0.0)
-                if th < theta:
-                    theta, event = th, _EV_TOUCHDOWN
-            if (tire_model == TIRE_HYBRID and in_episode and phase == 1
-                    and d_new >= d_min + hyst):
-                th = _fraction(d, d_new, d_min + hyst)
-                if th < theta:
-                    theta, event = th, _EV_EPISODE_END
-
-            if event != _EV_NONE and theta < 1.0 - 1e-9 and splits < MAX_SPLITS:
-                splits += 1
-                if theta * h > 1e-9 * base_h:     # advance to the crossing with the old law
-                    h = theta * h
-                    sct, skt, sf0, spm, sq = step_matrices(mass, damping, stiffness, gravity,
-                                                           coupling, h)
-                    it, g0, g1 = advance(u, v, a, fs, ft, h, sct, skt, sf0, spm, sq, coupling,
-                                         rs, contact, law, ch, p, force_scale, u1, v1, a1)
-                    if it < 0:
-                        status = NEWTON_FAILED
-                        break
-                    remaining -= remaining * theta
-                else:
-                    h = 0.0
-            else:
-                remaining = 0.0
-            newton_max = max(newton_max, it)
-
-            # Accept the (sub)step h: accumulate objectives on its end points.
-            if h > 0.0:
-                s_old = s
-                fs_old = fs
-                a0_old = a[0]
-                for i in range(n):
-                    u[i] = u1[i]
-                    v[i] = v1[i]
-                    a[i] = a1[i]
-                s = _z(coupling, u, 0)
-                sd = _z(coupling, v, 0)
-                d = _z(coupling, u, 1)
-                dd = _z(coupling, v, 1)
-                fs, _, _, fa, fl, ff = strut_law(s, sd, rs, p)
-                ft = g1
-                fs = g0
-                f1 += 0.5 * h * (a0_old * a0_old + a[0] * a[0])
-                work += 0.5 * (max(fs_old, 0.0) + max(fs, 0.0)) * (max(s, 0.0) - max(s_old, 0.0))
-                # Hybrid-episode bookkeeping that changes no force (MODEL.md §3).
-                if in_episode:
-                    if phase == 0:
-                        if d > d_max:
-                            d_max = d
-                        elif d <= d_max - hyst:
-                            phase = 1
-                            d_min = d
-                    else:
-                        if d < d_min:
-                            d_min = d
-                        elif d >= d_min + hyst and tire_model == TIRE_HERTZ:
-                            in_episode = False
-                if d <= -hyst:
-                    flew = True
-            else:
-                s = _z(coupling, u, 0)
-
-            if event != _EV_NONE:
-                events += 1
-                if event == _EV_STRUT:
-                    rs = target
-                    if rs == STRUT_BOTTOM_STOP:
-                        bottomed = True
-                elif event == _EV_SEPARATION:
-                    contact = False
-                elif event == _EV_TOUCHDOWN:
-                    contact = True
-                    if tire_model != TIRE_LINEAR and flew:
-                        in_episode = True
-                        phase = 0
-                        d_max = d
-                        law = LAW_HERTZ
-                        ch = p[I_LN] / max(dd, p[I_VIMP_MIN])
-                    flew = False
-                elif event == _EV_EPISODE_END:
-                    in_episode = False
-                    if law != LAW_LINEAR:
-                        law = LAW_LINEAR
-                        law_switches += 1
-                # The new law at the same state: forces jump, the acceleration follows.
-                fs_new, _, _, fa, fl, ff = strut_law(s, sd, rs, p)
-                ft_new, _, _ = tire_law(d, dd, contact, law, ch, p)
-                for i in range(n):
-                    a[i] -= minv_b[i, 0] * (fs_new - fs) + minv_b[i, 1] * (ft_new - ft)
-                fs = fs_new
-                ft = ft_new
-                if bottomed and stop_on_bottom:
-                    status = BOTTOMED
-                    break
-
-            # Peaks (after any switch, so the post-switch force counts).
-            if fs > peak_fs_running:
-                peak_fs_running = fs
-            if s > max_stroke:
-                max_stroke = s
-                work_at_max = work
-                peak_fs_at_max = peak_fs_running
-            peak_ft = max(peak_ft, ft)
-            peak_fs = max(peak_fs, fs)
-            peak_acc = max(peak_acc, abs(a[0]))
-            sig1 = _stress1(st_u, st_a, st_misc, u, a, fs, ft)
-            peak_sig1 = max(peak_sig1, abs(sig1))
-        if status != OK:
-            metrics[M_FAIL_TIME] = (k - 1 + (1.0 - remaining)) * dt
-            break
-        if not (abs(u[0]) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
-                and abs(a[0]) < 1e300):
-            status = NONFINITE if not (np.isfinite(u[0]) and np.isfinite(fs)
-                                      and np.isfinite(ft) and np.isfinite(a[0])) else DIVERGED
-            metrics[M_FAIL_TIME] = k * dt
-            break
-        u0_hist[k] = u[0]
-        if rec_every > 0 and k % rec_every == 0:
-            _record(rec, k // rec_every, k * dt, fs, fa, fl, ff, ft, s, sd, d, dd,
-                    law if contact else LAW_NONE, law, u, v, a)
-
-    metrics[M_LAW_SWITCHES] = law_switches
-    metrics[M_EVENTS] = events
-    metrics[M_NEWTON_MAX] = newton_max
-    metrics[M_PEAK_TIRE] = peak_ft
-    metrics[M_PEAK_STRUT] = peak_fs
-    metrics[M_MAX_STROKE] = max_stroke
-    metrics[M_PEAK_ACC] = peak_acc
-    metrics[M_F1] = f1
-    metrics[M_F3] = peak_sig1
-    denominator = peak_fs_at_max * max(max_stroke, 0.0)
-    metrics[M_EFFICIENCY] = work_at_max / denominator if denominator > 0.0 else 0.0
-    if status == OK and bottomed:
-        status = BOTTOMED
-    if status != OK:
-        return status
-    metrics[M_FINAL_U0] = u[0]
-    metrics[M_SETTLING] = settling_time(u0_hist, dt, p[I_BAND])
-    return status
+    if ep[0] > 0.0:
+        if ep[1] == 0.0:
+            peak = max(d, _hermite_extreme(d0, dd0, d, dd, h)) if dd0 > 0.0 >= dd else d
+            if peak > ep[2]:
+                ep[2] = peak
+            if d <= ep[2] - hyst:
+                ep[1] = 1.0
+                ep[3] = d
+        else:
+            low = min(d, _hermite_extreme(d0, dd0, d, dd, h)) if dd0 < 0.0 <= dd else d
+            if low < ep[3]:
+                ep[3] = low
+            if d >= ep[3] + hyst and tire_model == TIRE_HERTZ:
+                ep[0] = 0.0
+    if d <= -hyst:
+        ep[4] = 1.0
 
 
 @njit(cache=True)
@@ -487,8 +326,9 @@ def settling_time(u0, dt, band_fraction):
 
 
 @njit(cache=True)
-def _record(rec, row, t, fs, fa, fl, ff, ft, s, sd, d, dd, mode, law, u, v, a):
+def _record(rec, row, t, s, sd, d, dd, fs, ft, rs, contact, law, p, u, v, a):
     n = u.shape[0]
+    fa, fl, ff = strut_parts(s, sd, rs, p)
     rec[row, R_T] = t
     rec[row, R_FS] = fs
     rec[row, R_FA] = fa
@@ -499,7 +339,7 @@ def _record(rec, row, t, fs, fa, fl, ff, ft, s, sd, d, dd, mode, law, u, v, a):
     rec[row, R_SD] = sd
     rec[row, R_D] = d
     rec[row, R_DD] = dd
-    rec[row, R_MODE] = mode
+    rec[row, R_MODE] = law if contact else LAW_NONE
     rec[row, R_LAW] = law
     for i in range(n):
         rec[row, N_REC_FIXED + i] = u[i]
@@ -507,12 +347,268 @@ def _record(rec, row, t, fs, fa, fl, ff, ft, s, sd, d, dd, mode, law, u, v, a):
         rec[row, N_REC_FIXED + 2 * n + i] = a[i]
 
 
+@njit(cache=True)
+def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_misc, u_init, p,
+             tire_model, dt, nsteps, fine_sub, fine_window, stop_on_bottom, rec_every, rec,
+             metrics):
+    """Integrate one drop from touchdown over nsteps steps of dt; fill metrics; return status.
+
+    For fine_window seconds after touchdown and after every switch the step is dt/fine_sub.
+
+    rec_every > 0 records every rec_every-th step into rec (N_REC_FIXED + 3n columns).
+    """
+    n = mass.shape[0]
+    base = step_matrices(mass, damping, stiffness, gravity, coupling, dt)
+    minv_b = minv @ coupling
+    u = u_init.copy()
+    v = np.full(n, p[I_SINK])
+    a = np.zeros(n)
+    um = np.empty(n)
+    vm = np.empty(n)
+    am = np.empty(n)
+    u1 = np.empty(n)
+    v1 = np.empty(n)
+    a1 = np.empty(n)
+    gout = np.empty(4)
+    u0_hist = np.empty(nsteps + 1)
+    for i in range(N_METRICS):
+        metrics[i] = np.nan
+    scale = p[I_PRELOAD] + 1.0
+    hyst = p[I_HYST]
+    smax = p[I_SMAX]
+
+    # Initial state (MODEL.md §4) and regimes.
+    s = _z(coupling, u, 0)
+    sd = _z(coupling, v, 0)
+    d = _z(coupling, u, 1)
+    dd = _z(coupling, v, 1)
+    rs = STRUT_EXTENSION_STOP if s <= 0.0 else (STRUT_FREE if s <= smax else STRUT_BOTTOM_STOP)
+    contact = True
+    law = LAW_LINEAR if tire_model == TIRE_LINEAR else LAW_HERTZ
+    ep = np.array([1.0 if tire_model != TIRE_LINEAR else 0.0, 0.0, d, d, 0.0])
+    ch = p[I_LN] / max(p[I_SINK], p[I_VIMP_MIN])
+    bottomed = rs == STRUT_BOTTOM_STOP
+    fs = strut_law(s, sd, rs, p)[0]
+    ft = tire_law(d, dd, contact, law, ch, p)[0]
+    rhs = gravity - damping @ v - stiffness @ u - coupling[:, 0] * fs - coupling[:, 1] * ft
+    a[:] = minv @ rhs
+
+    acc = np.zeros(_N_ACC)
+    acc[_A_MAX_STROKE] = -np.inf
+    acc[_A_PEAK_FT] = -np.inf
+    acc[_A_PEAK_FS] = -np.inf
+    _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+    law_switches = 0
+    events = 0
+    newton_max = 0
+    status = OK
+    u0_hist[0] = u[0]
+    if rec_every > 0:
+        _record(rec, 0, 0.0, s, sd, d, dd, fs, ft, rs, contact, law, p, u, v, a)
+    if bottomed and stop_on_bottom:
+        status = BOTTOMED
+        nsteps = 0
+
+    fine_h = dt / fine_sub
+    fine = step_matrices(mass, damping, stiffness, gravity, coupling, fine_h)
+    fine_until = fine_window          # the touchdown itself starts a transient
+    remaining = 0.0
+    fs_rate = 0.0
+    ft_rate = 0.0
+    for k in range(1, nsteps + 1):
+        remaining = dt                # of this step, s
+        splits = 0
+        while remaining > 1e-12 * dt:
+            # Fine steps through the transient after a switch, where the rods ring.
+            t_now = k * dt - remaining
+            if t_now < fine_until - 1e-12 * dt:
+                h = min(remaining, fine_h)
+                mats = fine if h == fine_h else step_matrices(mass, damping, stiffness,
+                                                              gravity, coupling, h)
+            else:
+                h = remaining
+                mats = base if h == dt else step_matrices(mass, damping, stiffness, gravity,
+                                                          coupling, h)
+            dfs = fs_rate * h
+            dft = ft_rate * h
+            it = advance(u, v, a, fs, ft, dfs, dft, h, mats, coupling, rs, contact, law, ch, p, scale,
+                         um, vm, am, u1, v1, a1, gout)
+            if it < 0:
+                status = NEWTON_FAILED
+                break
+            s_new = _z(coupling, u1, 0)
+            d_new = _z(coupling, u1, 1)
+
+            # The earliest non-smooth point in this step: a level of s (col 0) or d (col 1).
+            theta = 2.0
+            event = _EV_NONE
+            target = rs
+            col = 0
+            level = 0.0
+            if rs == STRUT_EXTENSION_STOP and s_new > 0.0:
+                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_FREE
+            elif rs == STRUT_FREE and s_new <= 0.0:
+                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_EXTENSION_STOP
+            elif rs == STRUT_FREE and s_new > smax:
+                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_BOTTOM_STOP
+                level = smax
+            elif rs == STRUT_BOTTOM_STOP and s_new <= smax:
+                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_FREE
+                level = smax
+            if contact and d_new <= 0.0:
+                th = _fraction(d, d_new, 0.0)
+                if th < theta:
+                    theta, event, col, level = th, _EV_SEPARATION, 1, 0.0
+            elif not contact and d_new > 0.0:
+                th = _fraction(d, d_new, 0.0)
+                if th < theta:
+                    theta, event, col, level = th, _EV_TOUCHDOWN, 1, 0.0
+            if (tire_model == TIRE_HYBRID and ep[0] > 0.0 and ep[1] == 1.0
+                    and d_new >= ep[3] + hyst):
+                th = _fraction(d, d_new, ep[3] + hyst)
+                if th < theta:
+                    theta, event, col, level = th, _EV_EPISODE_END, 1, ep[3] + hyst
+
+            if event != _EV_NONE and theta < 1.0 - 1e-9 and splits < MAX_SPLITS:
+                splits += 1
+                if theta * h > 1e-9 * fine_h:
+                    # Advance to the crossing with the old law: regula falsi (Illinois) on
+                    # the step fraction, since the force after a switch depends on it.
+                    full_h = h
+                    th_lo, th_hi = 0.0, 1.0
+                    f_lo = (s if col == 0 else d) - level
+                    f_hi = (s_new if col == 0 else d_new) - level
+                    side = 0
+                    for _ in range(LOCATE_MAX_ITER):
+                        h = theta * full_h
+                        mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
+                        it = advance(u, v, a, fs, ft, fs_rate * h, ft_rate * h, h, mats, coupling,
+                                     rs, contact, law, ch,
+                                     p, scale, um, vm, am, u1, v1, a1, gout)
+                        if it < 0:
+                            break
+                        f_mid = _z(coupling, u1, col) - level
+                        if abs(f_mid) <= LOCATE_TOL or th_hi - th_lo <= 1e-13:
+                            break
+                        if (f_mid > 0.0) == (f_hi > 0.0):
+                            th_hi, f_hi = theta, f_mid
+                            if side == 1:
+                                f_lo *= 0.5
+                            side = 1
+                        else:
+                            th_lo, f_lo = theta, f_mid
+                            if side == -1:
+                                f_hi *= 0.5
+                            side = -1
+                        theta = th_lo - f_lo * (th_hi - th_lo) / (f_hi - f_lo)
+                    if it < 0:
+                        status = NEWTON_FAILED
+                        break
+                    remaining -= h
+                else:
+                    h = 0.0          # the switch is at the start of the step
+            else:
+                remaining -= h
+            newton_max = max(newton_max, it)
+
+            if h > 0.0:
+                # Accept the (sub)step. Objectives use its end point only: the trapezoidal
+                # mid stage rings on the stiff relaxation modes that the BDF stage removes.
+                s_end = _z(coupling, u1, 0)
+                _integrate(acc, h, a[0], a1[0], s, s_end, fs, gout[2])
+                fs_rate = (gout[2] - fs) / h
+                ft_rate = (gout[3] - ft) / h
+                for i in range(n):
+                    u[i] = u1[i]
+                    v[i] = v1[i]
+                    a[i] = a1[i]
+                s = s_end
+                sd = _z(coupling, v, 0)
+                d_old = d
+                dd_old = dd
+                d = _z(coupling, u, 1)
+                dd = _z(coupling, v, 1)
+                fs = gout[2]
+                ft = gout[3]
+                _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+                _episode(ep, d_old, dd_old, d, dd, h, hyst, tire_model)
+
+            if event != _EV_NONE:
+                events += 1
+                fine_until = k * dt - remaining + fine_window
+                if event == _EV_STRUT:
+                    rs = target
+                    if rs == STRUT_BOTTOM_STOP:
+                        bottomed = True
+                elif event == _EV_SEPARATION:
+                    contact = False
+                elif event == _EV_TOUCHDOWN:
+                    contact = True
+                    if tire_model != TIRE_LINEAR and ep[4] > 0.0:   # it flew: a new episode
+                        ep[0], ep[1], ep[2] = 1.0, 0.0, d
+                        law = LAW_HERTZ
+                        ch = p[I_LN] / max(dd, p[I_VIMP_MIN])
+                    ep[4] = 0.0
+                elif event == _EV_EPISODE_END:
+                    ep[0] = 0.0
+                    if law != LAW_LINEAR:
+                        law = LAW_LINEAR
+                        law_switches += 1
+                # The new law at the same state: forces jump and the acceleration follows.
+                fs_new = strut_law(s, sd, rs, p)[0]
+                ft_new = tire_law(d, dd, contact, law, ch, p)[0]
+                for i in range(n):
+                    a[i] -= minv_b[i, 0] * (fs_new - fs) + minv_b[i, 1] * (ft_new - ft)
+                fs = fs_new
+                ft = ft_new
+                fs_rate = 0.0
+                ft_rate = 0.0
+                _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+                if bottomed and stop_on_bottom:
+                    status = BOTTOMED
+                    break
+        if status != OK:
+            metrics[M_FAIL_TIME] = k * dt - remaining
+            break
+        if not (abs(u[0]) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
+                and abs(a[0]) < 1e300):
+            finite = np.isfinite(u[0]) and np.isfinite(fs) and np.isfinite(ft) \
+                and np.isfinite(a[0])
+            status = DIVERGED if finite else NONFINITE
+            metrics[M_FAIL_TIME] = k * dt
+            break
+        u0_hist[k] = u[0]
+        if rec_every > 0 and k % rec_every == 0:
+            _record(rec, k // rec_every, k * dt, s, sd, d, dd, fs, ft, rs, contact, law, p,
+                    u, v, a)
+
+    metrics[M_LAW_SWITCHES] = law_switches
+    metrics[M_EVENTS] = events
+    metrics[M_NEWTON_MAX] = newton_max
+    metrics[M_PEAK_TIRE] = acc[_A_PEAK_FT]
+    metrics[M_PEAK_STRUT] = acc[_A_PEAK_FS]
+    metrics[M_MAX_STROKE] = acc[_A_MAX_STROKE]
+    metrics[M_PEAK_ACC] = acc[_A_PEAK_ACC]
+    metrics[M_F1] = acc[_A_F1]
+    metrics[M_F3] = acc[_A_PEAK_SIG1]
+    denominator = acc[_A_FS_AT_MAX] * max(acc[_A_MAX_STROKE], 0.0)
+    metrics[M_EFFICIENCY] = acc[_A_WORK_AT_MAX] / denominator if denominator > 0.0 else 0.0
+    if status == OK and bottomed:
+        status = BOTTOMED
+    if status != OK:
+        return status
+    metrics[M_FINAL_U0] = u[0]
+    metrics[M_SETTLING] = settling_time(u0_hist, dt, p[I_BAND])
+    return status
+
+
 @njit(cache=True, parallel=True)
 def drop_batch(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_misc, u_inits,
-               params, tire_model, dt, nsteps, stop_on_bottom, metrics, status):
+               params, tire_model, dt, nsteps, fine_sub, fine_window, stop_on_bottom, metrics,
+               status):
     """drop_one for every row of params (B, N_PARAMS) and u_inits (B, n), in parallel."""
     no_record = np.empty((0, 0))
     for b in prange(params.shape[0]):
         status[b] = drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a,
-                             st_misc, u_inits[b], params[b], tire_model, dt, nsteps, stop_on_bottom,
-                             0, no_record, metrics[b])
+                             st_misc, u_inits[b], params[b], tire_model, dt, nsteps, fine_sub,
+                             fine_window, stop_on_bottom, 0, no_record, metrics[b])

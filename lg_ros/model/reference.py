@@ -1,0 +1,385 @@
+"""A tight-tolerance reference drop: scipy Radau with an analytic Jacobian and exact events.
+
+It shares only the linear structure (lg_ros.model.structure) with the fast integrator; the
+force laws, the hybrid episode logic and the objectives are written again here, as plainly
+as possible, so the accuracy test compares two independent implementations of MODEL.md.
+
+Every non-smooth point is a terminal event with a restart: strut regime (s = 0, s = s_max),
+touchdown and separation, flight (d = -h), and the hybrid running max/min with hysteresis.
+F1 and the efficiency work are quadrature states. Peaks are taken from the dense output,
+sampled inside every Radau step, then refined by bounded scalar maximisation; a segment's
+first sample is the state right after its switch, so post-switch forces count.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from lg_ros.model.params import GearParams
+from lg_ros.model.structure import build_structure, initial_displacement
+
+_SAMPLES_PER_STEP = 8
+
+
+@dataclass
+class ReferenceResult:
+    objectives: np.ndarray          # (4,) F1, -eta, F3, t_b; NaN when not ok
+    metrics: dict[str, float]
+    ok: bool
+    bottomed: bool
+    error: str
+    steps: int
+    segments: int
+    law_switches: int
+    sample: object = None   # sample(t) -> dict of derived quantities (s, fs, ft, acc, sig1, u0)
+
+
+class _Laws:
+    """The strut and tire laws of MODEL.md §3 for one design; vectorised over samples."""
+
+    def __init__(self, p: GearParams):
+        self.p = p
+        self.preload = p.P0 * p.A
+        self.oil = p.rho_oil * p.A ** 3 / (2 * (p.xi * p.A0) ** 2)
+        self.kh = p.hertz_stiffness
+
+    def strut(self, s, sd, regime):
+        """(Fs, dFs/ds, dFs/dsd); regime 0 extension stop, 1 free, 2 bottom stop."""
+        p = self.p
+        s = np.asarray(s, dtype=float)
+        sd = np.asarray(sd, dtype=float)
+        if regime == 0:
+            return (self.preload + p.k_stop * s + p.c_stop * sd,
+                    np.full_like(s, p.k_stop), np.full_like(s, p.c_stop))
+        sc = np.minimum(s, p.s_max)
+        air = self.preload * (p.V0 / (p.V0 - p.A * sc)) ** p.gamma
+        d_air = np.where(s < p.s_max, air * p.gamma * p.A / (p.V0 - p.A * sc), 0.0)
+        force = air + (self.oil + p.kn) * sd * np.abs(sd) + p.km * sd
+        d_sd = 2 * (self.oil + p.kn) * np.abs(sd) + p.km
+        if regime == 2:
+            force = force + p.k_stop * (s - p.s_max) + p.c_stop * sd
+            d_air = d_air + p.k_stop
+            d_sd = d_sd + p.c_stop
+        return force, d_air, d_sd
+
+    def tire(self, d, dd, contact, law, v_imp):
+        """(Ft, dFt/dd, dFt/ddd) for law 'linear' or 'hertz', clamped at 0."""
+        p = self.p
+        d = np.asarray(d, dtype=float)
+        dd = np.asarray(dd, dtype=float)
+        zero = np.zeros_like(d)
+        if not contact:
+            return zero, zero, zero
+        if law == 'linear':
+            force = p.k2 * d + p.c2 * dd
+            on = force > 0
+            return np.where(on, force, 0.0), np.where(on, p.k2, 0.0), np.where(on, p.c2, 0.0)
+        c = 3 * (1 - p.eps ** 2) / (4 * v_imp)
+        dp = np.maximum(d, 0.0)
+        spring = self.kh * dp ** p.e
+        force = spring * (1 + c * dd)
+        on = (force > 0) & (d > 0)
+        d_d = np.where(on, p.e * self.kh * np.where(on, dp, 1.0) ** (p.e - 1) * (1 + c * dd), 0.0)
+        return np.where(on, force, 0.0), d_d, np.where(on, spring * c, 0.0)
+
+
+@dataclass
+class _Regime:
+    strut: int
+    contact: bool
+    law: str
+    v_imp: float
+    in_episode: bool
+    phase: int          # 0: after the running max, 1: after the running min
+    climbing: bool      # phase 0: d is at its running max (rising); phase 1: at its min (falling)
+    extreme: float      # running max (phase 0) or min (phase 1) of d
+    flew: bool
+
+
+class _Drop:
+    def __init__(self, p: GearParams, model: str, tire_model: str, rtol: float):
+        self.p = p
+        self.model = model
+        self.tire_model = tire_model
+        self.rtol = rtol
+        st = build_structure(p, model)
+        self.st = st
+        self.n = n = st.n
+        self.minv = np.linalg.inv(st.mass)
+        self.minv_k = self.minv @ st.stiffness
+        self.minv_c = self.minv @ st.damping
+        self.minv_g = self.minv @ st.gravity
+        self.minv_b = self.minv @ st.coupling
+        self.b = st.coupling
+        self.laws = _Laws(p)
+        self.ny = 2 * n + 2
+        # Tolerances per state: m, m/s, (m/s^2)^2*s, J. rtol carries the accuracy.
+        self.atol = np.concatenate([np.full(n, 1e-10), np.full(n, 1e-8), [1e-8], [1e-5]])
+
+    # --- right-hand side -------------------------------------------------------------
+    def forces(self, y, rg: _Regime):
+        n = self.n
+        u, v = y[:n], y[n:2 * n]
+        s, d = self.b.T @ u
+        sd, dd = self.b.T @ v
+        fs, fs_s, fs_sd = self.laws.strut(s, sd, rg.strut)
+        ft, ft_d, ft_dd = self.laws.tire(d, dd, rg.contact, rg.law, rg.v_imp)
+        return s, sd, d, dd, float(fs), float(ft), float(fs_s), float(fs_sd), float(ft_d), \
+            float(ft_dd)
+
+    def rhs(self, t, y, rg: _Regime):
+        n = self.n
+        u, v = y[:n], y[n:2 * n]
+        s, sd, d, dd, fs, ft, *_ = self.forces(y, rg)
+        a = self.minv_g - self.minv_k @ u - self.minv_c @ v - self.minv_b @ np.array([fs, ft])
+        work_rate = max(fs, 0.0) * sd if rg.strut != 0 else 0.0
+        return np.concatenate([v, a, [a[0] * a[0], work_rate]])
+
+    def jac(self, t, y, rg: _Regime):
+        n = self.n
+        u, v = y[:n], y[n:2 * n]
+        s, sd, d, dd, fs, ft, fs_s, fs_sd, ft_d, ft_dd = self.forces(y, rg)
+        a = self.minv_g - self.minv_k @ u - self.minv_c @ v - self.minv_b @ np.array([fs, ft])
+        dz = np.diag([fs_s, ft_d])
+        dzd = np.diag([fs_sd, ft_dd])
+        da_du = -self.minv_k - self.minv_b @ dz @ self.b.T
+        da_dv = -self.minv_c - self.minv_b @ dzd @ self.b.T
+        jac = np.zeros((self.ny, self.ny))
+        jac[:n, n:2 * n] = np.eye(n)
+        jac[n:2 * n, :n] = da_du
+        jac[n:2 * n, n:2 * n] = da_dv
+        jac[2 * n, :n] = 2 * a[0] * da_du[0]
+        jac[2 * n, n:2 * n] = 2 * a[0] * da_dv[0]
+        if rg.strut != 0 and fs > 0:
+            jac[2 * n + 1, :n] = fs_s * sd * self.b[:, 0]
+            jac[2 * n + 1, n:2 * n] = (fs_sd * sd + fs) * self.b[:, 0]
+        return jac
+
+    # --- events ------------------------------------------------------------------------
+    def events(self, rg: _Regime):
+        """[(function, direction, name)] that end the current smooth segment."""
+        n, p, b = self.n, self.p, self.b
+        s_of = lambda t, y: b[:, 0] @ y[:n]            # noqa: E731
+        d_of = lambda t, y: b[:, 1] @ y[:n]            # noqa: E731
+        dd_of = lambda t, y: b[:, 1] @ y[n:2 * n]      # noqa: E731
+        out = []
+        if rg.strut == 0:
+            out.append((s_of, 1, 'strut_free'))
+        elif rg.strut == 1:
+            out.append((s_of, -1, 'strut_extension_stop'))
+            out.append((lambda t, y: s_of(t, y) - p.s_max, 1, 'bottomed'))
+        out.append((d_of, -1 if rg.contact else 1, 'separation' if rg.contact else 'touchdown'))
+        if not rg.contact and not rg.flew:
+            out.append((lambda t, y: d_of(t, y) + p.switch_hysteresis, -1, 'flight'))
+        if rg.in_episode:
+            h, x = p.switch_hysteresis, rg.extreme
+            if rg.phase == 0 and rg.climbing:
+                out.append((dd_of, -1, 'local_max'))
+            elif rg.phase == 0:
+                out.append((lambda t, y: d_of(t, y) - (x - h), -1, 'passed_max'))
+                out.append((lambda t, y: d_of(t, y) - x, 1, 'above_max'))
+            elif rg.climbing:
+                out.append((lambda t, y: d_of(t, y) - (x + h), 1, 'passed_min'))
+                out.append((lambda t, y: d_of(t, y) - x, -1, 'below_min'))
+            else:
+                out.append((dd_of, 1, 'local_min'))
+        return out
+
+    def apply(self, name: str, y, rg: _Regime) -> tuple[_Regime, bool]:
+        """The regime after event `name` at state y; True if a hybrid law switch happened."""
+        n, p = self.n, self.p
+        d = self.b[:, 1] @ y[:n]
+        dd = self.b[:, 1] @ y[n:2 * n]
+        new = _Regime(**vars(rg))
+        switched = False
+        if name == 'strut_free':
+            new.strut = 1
+        elif name == 'strut_extension_stop':
+            new.strut = 0
+        elif name == 'separation':
+            new.contact = False
+        elif name == 'touchdown':
+            new.contact = True
+            if self.tire_model != 'linear' and rg.flew:
+                new.in_episode, new.phase, new.climbing, new.extreme = True, 0, True, 0.0
+                new.law = 'hertz'
+                new.v_imp = max(dd, p.v_imp_min)
+            new.flew = False
+        elif name == 'flight':
+            new.flew = True
+        elif name == 'local_max':
+            new.climbing, new.extreme = False, max(rg.extreme, d)
+        elif name == 'above_max':
+            new.climbing = True
+        elif name == 'passed_max':
+            new.phase, new.climbing, new.extreme = 1, False, d
+        elif name == 'local_min':
+            new.climbing, new.extreme = True, min(rg.extreme, d)
+        elif name == 'below_min':
+            new.climbing = False
+        elif name == 'passed_min':
+            new.in_episode = False
+            if self.tire_model == 'hybrid' and rg.law != 'linear':
+                new.law = 'linear'
+                switched = True
+        else:
+            raise AssertionError(name)
+        return new, switched
+
+    # --- samples of the derived quantities --------------------------------------------
+    def derived(self, ys: np.ndarray, rg: _Regime) -> dict[str, np.ndarray]:
+        """Quantities at samples ys (ny, k) under regime rg."""
+        n = self.n
+        u, v = ys[:n], ys[n:2 * n]
+        s, d = self.b.T @ u
+        sd, dd = self.b.T @ v
+        fs = self.laws.strut(s, sd, rg.strut)[0]
+        ft = self.laws.tire(d, dd, rg.contact, rg.law, rg.v_imp)[0]
+        a = (self.minv_g[:, None] - self.minv_k @ u - self.minv_c @ v
+             - self.minv_b @ np.vstack([fs, ft]))
+        st = self.st
+        sig1 = st.stress1_u @ u + st.stress1_a @ a + st.stress1_g[0] * fs + \
+            st.stress1_g[1] * ft + st.stress1_0
+        return {'s': s, 'fs': fs, 'ft': ft, 'acc': np.abs(a[0]), 'sig1': np.abs(sig1),
+                'u0': u[0], 'work': ys[2 * n + 1]}
+
+    # --- the drop ---------------------------------------------------------------------
+    def run(self) -> ReferenceResult:
+        p, n = self.p, self.n
+        u0 = initial_displacement(p, self.model)
+        y = np.concatenate([u0, np.full(n, p.v0), [0.0, 0.0]])
+        s0 = self.b[:, 0] @ u0
+        rg = _Regime(strut=0 if s0 <= 0 else 1, contact=True,
+                     law='linear' if self.tire_model == 'linear' else 'hertz',
+                     v_imp=max(p.v0, p.v_imp_min), in_episode=self.tire_model != 'linear',
+                     phase=0, climbing=True, extreme=0.0, flew=False)
+        t = 0.0
+        segments = []          # (t0, t1, OdeSolution, regime)
+        steps = switches = 0
+        bottomed = False
+        error = ''
+        while t < p.Tf:
+            evs = self.events(rg)
+            funcs = []
+            for fn, direction, _ in evs:
+                fn.terminal = True
+                fn.direction = direction
+                funcs.append(fn)
+            sol = solve_ivp(lambda tt, yy, rg=rg: self.rhs(tt, yy, rg), (t, p.Tf), y,
+                            method='Radau', jac=lambda tt, yy, rg=rg: self.jac(tt, yy, rg),
+                            events=funcs, rtol=self.rtol, atol=self.atol, dense_output=True)
+            if sol.status < 0:
+                error = f'reference solver failed: {sol.message}'
+                break
+            steps += sol.t.size - 1
+            t_end = sol.t[-1]
+            segments.append((t, t_end, sol.sol, rg))
+            y = sol.y[:, -1].copy()
+            if not np.all(np.isfinite(y)):
+                error = 'non-finite state'
+                break
+            if sol.status == 1:   # an event: switch the regime and restart
+                hit = next(i for i, te in enumerate(sol.t_events) if te.size)
+                name = evs[hit][2]
+                y = sol.y_events[hit][0].copy()
+                if name == 'bottomed':
+                    bottomed = True
+                    error = 'bottomed'
+                    break
+                rg, switched = self.apply(name, y, rg)
+                switches += switched
+            t = t_end
+        return self.objectives(segments, bottomed, error, steps, switches)
+
+    def objectives(self, segments, bottomed, error, steps, switches) -> ReferenceResult:
+        nan4 = np.full(4, np.nan)
+        if error:
+            return ReferenceResult(nan4, {}, False, bottomed, error, steps, len(segments),
+                                   switches)
+        samples = []  # per segment: (times, derived dict)
+        for t0, t1, sol, rg in segments:
+            ts = sol.ts if hasattr(sol, 'ts') else np.array([t0, t1])
+            ts = ts[(ts >= t0) & (ts <= t1)]
+            ts = np.unique(np.concatenate([[t0, t1], ts]))
+            fine = (ts[:-1, None] + np.diff(ts)[:, None] *
+                    np.linspace(0, 1, _SAMPLES_PER_STEP, endpoint=False)[None, :]).ravel()
+            fine = np.concatenate([fine, [t1]])
+            samples.append((fine, self.derived(sol(fine), rg)))
+
+        def refined_max(key, t_limit=math.inf):
+            best = (-math.inf, 0.0)
+            candidates = []
+            for (t0, t1, sol, rg), (ts, q) in zip(segments, samples):
+                mask = ts <= t_limit
+                if not mask.any():
+                    continue
+                vals = q[key][mask]
+                i = int(np.argmax(vals))
+                candidates.append((vals[i], i, ts[mask], sol, rg, t0, min(t1, t_limit)))
+            candidates.sort(key=lambda c: -c[0])
+            for val, i, ts, sol, rg, t0, t1 in candidates[:3]:
+                best = max(best, (val, ts[i]))
+                lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
+                if hi > lo:
+                    f = lambda tt: -float(self.derived(sol(tt)[:, None], rg)[key][0])  # noqa
+                    res = minimize_scalar(f, bounds=(max(lo, t0), min(hi, t1)),
+                                          method='bounded', options={'xatol': 1e-12})
+                    best = max(best, (-res.fun, res.x))
+            return best
+
+        max_stroke, t_smax = refined_max('s')
+        peak_fs_comp, _ = refined_max('fs', t_smax)
+        work = None
+        for (t0, t1, sol, rg) in segments:
+            if t0 <= t_smax <= t1:
+                work = float(sol(t_smax)[2 * self.n + 1])
+                break
+        den = max(peak_fs_comp, 0.0) * max(max_stroke, 0.0)
+        eta = work / den if den > 0 else 0.0
+        last_t0, last_t1, last_sol, _ = segments[-1]
+        y_final = last_sol(last_t1)
+        uf = y_final[0]
+        f1 = y_final[2 * self.n]
+        band = self.p.settle_band * abs(uf)
+        t_b = 0.0
+        for (t0, t1, sol, rg), (ts, q) in zip(reversed(segments), reversed(samples)):
+            dev = np.abs(q['u0'] - uf) - band
+            out = np.flatnonzero(dev > 0)
+            if out.size:
+                i = out[-1]
+                if i + 1 < ts.size:
+                    g = lambda tt: abs(float(sol(tt)[0]) - uf) - band  # noqa: E731
+                    t_b = brentq(g, ts[i], ts[i + 1], xtol=1e-12)
+                else:
+                    t_b = ts[i]
+                break
+        metrics = {
+            'efficiency': eta,
+            'peak_tire_force': refined_max('ft')[0],
+            'peak_strut_force': refined_max('fs')[0],
+            'max_stroke': max_stroke,
+            'peak_acceleration': refined_max('acc')[0],
+            'settling_time': t_b,
+            'final_displacement': uf,
+        }
+        f3 = refined_max('sig1')[0]
+        objectives = np.array([f1, -eta, f3, t_b])
+
+        def sample(t):
+            for t0, t1, sol, rg in segments:
+                if t0 <= t <= t1:
+                    return self.derived(sol(t)[:, None], rg)
+            raise ValueError(t)
+        return ReferenceResult(objectives, metrics, True, False, '', steps, len(segments),
+                               switches, sample)
+
+
+def reference_drop(params: GearParams, design=None, model: str = 'flexible',
+                   tire_model: str | None = None, rtol: float = 1e-8) -> ReferenceResult:
+    """One drop by scipy Radau (rtol <= 1e-7 for acceptance), objectives and metrics."""
+    p = params if design is None else params.with_design(design)
+    return _Drop(p, model, 'hybrid' if tire_model is None else tire_model, rtol).run()
