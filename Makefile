@@ -45,7 +45,7 @@ install: interfaces
 	ln -sf ../lib/lg_ros/lg $(BIN)/lg
 
 run: install
-	$(BIN)/lg drop --plot bags/baseline_drop.png --csv bags/baseline_drop.csv
+	$(BIN)/lg pipeline --config config/pipeline.yaml
 
 test: install
 	$(BIN)/python -m pytest

@@ -15,6 +15,7 @@ import time
 from datetime import datetime
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from lg_ros.bagtools.space import check_free_space
@@ -78,9 +79,11 @@ class RecorderNode(Node):
         self.skipped: set[str] = set()
         self.counts: dict[str, int] = {}
         self.last_receive = time.monotonic()
-        self.create_timer(float(p['discovery_period']), self.discover)
+        # Wall-clock timers: with use_sim_time the ROS clock stands still until /clock starts.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(float(p['discovery_period']), self.discover, clock=steady)
         if p['flush_interval'] > 0:
-            self.create_timer(float(p['flush_interval']), self.flush)
+            self.create_timer(float(p['flush_interval']), self.flush, clock=steady)
         self.get_logger().info(f'recording {", ".join(p["topics"])} to {self.path}')
         self.discover()
 

@@ -141,6 +141,17 @@ class SimulatorNode(Node):
                                  f'{", ".join(TIRE_MODELS)}')
         return model, tire, ''
 
+    def _gear_for(self, gas_volume: float):
+        """(gear, error): the node's gear, with V0 = gas_volume when that is given (> 0)."""
+        if gas_volume == 0.0:
+            return self.gear, ''
+        if not gas_volume > 0 or not math.isfinite(gas_volume):
+            return self.gear, f'gas_volume = {gas_volume} must be a positive volume (or 0)'
+        try:
+            return self.gear.replace(V0=float(gas_volume)), ''
+        except ConfigError as exc:
+            return self.gear, f'gas_volume: {exc}'
+
     def _take_ids(self, count: int, requested) -> list[int]:
         """Drop ids for `count` drops: the requested ones, else the node's own counter."""
         ids = [int(i) for i in requested] if len(requested) else list(
@@ -155,6 +166,8 @@ class SimulatorNode(Node):
         rows = min(n, self.max_request_designs)
         flat = np.asarray(request.designs, dtype=float)
         model, tire, error = self._resolve(request.model, request.tire_model)
+        gear, gear_error = self._gear_for(request.gas_volume)
+        error = error or gear_error
         if n > self.max_request_designs:
             error = f'n_designs = {n} exceeds max_request_designs = {self.max_request_designs}'
         elif flat.size != 4 * n:
@@ -170,7 +183,7 @@ class SimulatorNode(Node):
         valid = np.flatnonzero([not e for e in errors])
         if valid.size:
             try:
-                evaluation = evaluate_designs(self.gear, designs[valid], model, tire)
+                evaluation = evaluate_designs(gear, designs[valid], model, tire)
             except Exception as exc:  # noqa: BLE001 - a bug in one batch must not stop serving
                 self.get_logger().error(f'evaluate_designs failed: {exc!r}')
                 for i in valid:
@@ -203,6 +216,8 @@ class SimulatorNode(Node):
 
     def run_drop(self, request, response):
         model, tire, error = self._resolve(request.model, request.tire_model)
+        gear, gear_error = self._gear_for(request.gas_volume)
+        error = error or gear_error
         design = np.asarray(request.design, dtype=float)
         if not error:
             if design.size == 0:
@@ -213,7 +228,7 @@ class SimulatorNode(Node):
         result = None
         if not error:
             try:
-                result = simulate_drop(self.gear, design=design, model=model, tire_model=tire,
+                result = simulate_drop(gear, design=design, model=model, tire_model=tire,
                                        dt_out=self.dt_out)
             except Exception as exc:  # noqa: BLE001
                 self.get_logger().error(f'simulate_drop failed: {exc!r}')

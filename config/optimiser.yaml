@@ -1,0 +1,18 @@
+# optimiser_node settings:
+#   ros2 run lg_ros optimiser_node --ros-args --params-file config/optimiser.yaml
+/**:
+  ros__parameters:
+    use_sim_time: true          # progress and Pareto stamps on the simulators' /clock
+    scm_config: ''              # SCM config YAML; '' = SCM defaults (the paper's resolution)
+    gear_config: ''             # gear params; '' = the SCM config's, else the packaged one
+    run_name: ''                # '' = run-<date>-<time>
+    bags_dir: bags              # the checkpoint goes to <bags_dir>/<run_name>/
+    checkpoint: ''              # '' = <bags_dir>/<run_name>/scm_checkpoint.npz; 'none' = off
+    autostart: false            # optimise at start-up, without an Optimise goal
+    evaluate_services: ['/landing_gear/simulator/evaluate']
+    run_drop_service: ''        # '' = beside the first evaluate service
+    request_size: 256           # [designs] per evaluate request
+    service_timeout: 300.0      # [s] per request, then its designs are re-sent
+    retries: 3                  # re-sends of a design before it is reported failed
+    wait_log_period: 5.0        # [s] between 'waiting for simulators' log lines
+    publish_drops: true         # full drops of both baselines and every knee design

@@ -1,0 +1,18 @@
+# simulator_node settings (its gear parameters come from gear.yaml, passed alongside):
+#   ros2 run lg_ros simulator_node --ros-args --params-file config/gear.yaml \
+#       --params-file config/simulator.yaml
+/**:
+  ros__parameters:
+    publish_rate_hz: 1000.0     # [Hz] output samples per simulated second (5001 per drop)
+    real_time_factor: 0.0       # [-] 0 = as fast as possible; 1.0 = wall-clock pacing
+    model: flexible             # default of requests that leave model empty
+    tire_model: hybrid          # default of requests that leave tire_model empty
+    drop_gap: 1.0               # [s] simulated time between consecutive drops
+    publish_clock: true         # /clock along the run's timeline
+    clock_period: 0.01          # [s] /clock spacing during a published drop
+    queue_depth: 20000          # [messages] reliable history per topic (4 drops)
+    ack_timeout: 60.0           # [s] wait for readers to acknowledge a backlog
+    min_subscribers: 0          # readers (a recorder) to wait for before publishing
+    subscriber_timeout: 10.0    # [s] ... at most
+    foxglove_port: 0            # Foxglove WebSocket live view; 0 = off
+    foxglove_host: 127.0.0.1

@@ -1,0 +1,328 @@
+"""optimiser_node: SCM optimisation of the gear design, evaluated by the simulator nodes.
+
+The `Optimise` action (or `autostart`) runs `lg_ros.scm.optimise` on a `GearProblem`
+whose batches go to the simulators' `evaluate` services (`evaluation_client`). Progress
+goes out as action feedback and on `scm/progress`; the Pareto set, latched, on
+`scm/pareto`. When SCM is done the node has the simulators publish full drops of the
+conventional baseline, the improved baseline and every knee design, and latches the run
+config (`run_config`, YAML) that names those drops, so a bag alone makes the report.
+"""
+from __future__ import annotations
+
+import threading
+import time
+import traceback
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import yaml
+from lg_interfaces.action import Optimise
+from lg_interfaces.msg import ParetoSet, ScmProgress
+from lg_interfaces.srv import RunDrop
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from lg_ros.errors import LgError
+from lg_ros.nodes.conversions import pareto_msg
+from lg_ros.nodes.evaluation_client import EvaluationCancelled, ServiceEvaluator
+from lg_ros.nodes.qos import latched_qos, series_qos
+from lg_ros.nodes.recorder_node import default_run_name
+from lg_ros.nodes.runner import run_node
+
+CONVENTIONAL = ('two_mass', 'linear')   # MODEL.md §3: the conventional model
+IMPROVED = ('flexible', 'hybrid')       # ... and the paper's improved model
+
+
+class DropIds:
+    """Drop ids unique in a run, across simulators and restarts: the next one is on disk
+    (written before ids are handed out) whenever a state file is given."""
+
+    def __init__(self, state_file: Path | None) -> None:
+        self.path = state_file
+        self.next = 0
+        if state_file is not None and state_file.is_file():
+            self.next = int(state_file.read_text().split()[0])
+        self._lock = threading.Lock()
+
+    def take(self, count: int) -> list[int]:
+        with self._lock:
+            first, self.next = self.next, self.next + int(count)
+            if self.path is not None:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                tmp = self.path.with_suffix('.tmp')
+                tmp.write_text(f'{self.next}\n')
+                tmp.replace(self.path)
+        return list(range(first, first + int(count)))
+
+
+class OptimiserNode(Node):
+
+    def __init__(self) -> None:
+        super().__init__('optimiser', namespace='/landing_gear')
+        self.declare_parameters('', [
+            ('scm_config', ''),            # SCM config YAML; '' = the SCM defaults (the paper's)
+            ('gear_config', ''),           # gear params file; '' = scm_config's, else packaged
+            ('run_name', ''),              # names bags/<run_name>/ and the checkpoint in it
+            ('bags_dir', 'bags'),
+            ('checkpoint', ''),            # '' = <bags_dir>/<run_name>/scm_checkpoint.npz; 'none'
+            ('autostart', False),          # optimise at start-up without an action goal
+            ('evaluate_services', ['/landing_gear/simulator/evaluate']),
+            ('evaluate_namespace', ''),    # also use every evaluate service under it (issue 6)
+            ('run_drop_service', ''),      # '' = next to the first evaluate service
+            ('request_size', 256),         # [designs] per evaluate request
+            ('service_timeout', 300.0),    # [s] for one request, before it is re-sent
+            ('retries', 3),                # re-sends of a design before it is reported failed
+            ('wait_log_period', 5.0),      # [s] between 'waiting for simulators' log lines
+            ('publish_drops', True),       # full drops of the baselines and knee designs
+        ])
+        p = {name: self.get_parameter(name).value for name in (
+            'scm_config', 'gear_config', 'run_name', 'bags_dir', 'checkpoint', 'autostart',
+            'evaluate_services', 'evaluate_namespace', 'run_drop_service', 'request_size', 'service_timeout',
+            'retries', 'wait_log_period', 'publish_drops')}
+        self.settings = p
+        self.run_name = p['run_name'] or default_run_name()
+        self.run_dir = Path(p['bags_dir']) / self.run_name
+        self.checkpoint = None if p['checkpoint'] == 'none' else Path(
+            p['checkpoint'] or self.run_dir / 'scm_checkpoint.npz')
+        self.evaluate_services = [s for s in p['evaluate_services'] if s]
+        if not self.evaluate_services and not p['evaluate_namespace']:
+            raise LgError('evaluate_services is empty: name at least one simulator service '
+                          'or set evaluate_namespace')
+        run_drop = p['run_drop_service'] or (self.evaluate_services[0].rsplit('/', 1)[0] if self.evaluate_services
+                                             else '/landing_gear/simulator') + '/run_drop'
+        self.drop_ids = DropIds(None if self.checkpoint is None
+                                else self.checkpoint.with_name('drop_ids'))
+        self.stopping = threading.Event()
+        self.busy = threading.Lock()
+        self.group = ReentrantCallbackGroup()
+        self.evaluator = ServiceEvaluator(
+            self, self.evaluate_services, request_size=p['request_size'], timeout=p['service_timeout'],
+            retries=p['retries'], log_period=p['wait_log_period'],
+            allocate_ids=self.drop_ids.take, on_status=self._on_status,
+            cancelled=self._cancelled, callback_group=self.group,
+            discover_namespace=p['evaluate_namespace'])
+        self.run_drop_client = self.create_client(RunDrop, run_drop, callback_group=self.group)
+        self.progress_pub = self.create_publisher(ScmProgress, 'scm/progress', series_qos(1000))
+        self.pareto_pub = self.create_publisher(ParetoSet, 'scm/pareto', latched_qos())
+        self.config_pub = self.create_publisher(String, 'run_config', latched_qos())
+        self.action = ActionServer(self, Optimise, 'optimise', self._execute,
+                                   goal_callback=self._on_goal, cancel_callback=self._on_cancel,
+                                   callback_group=self.group)
+        self._goal = None
+        self._last_progress = ScmProgress()
+        self._worker = None
+        if p['autostart']:
+            self._worker = threading.Thread(target=self._autostart, daemon=True)
+            self._worker.start()
+        self.get_logger().info(f'run {self.run_name!r}: evaluating on {", ".join(self.evaluate_services)}')
+
+    # -- action -------------------------------------------------------------------------
+    def _on_goal(self, goal_request) -> GoalResponse:
+        if self.busy.locked():
+            self.get_logger().warning('an optimisation is running; goal rejected')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
+
+    def _on_cancel(self, goal_handle) -> CancelResponse:
+        return CancelResponse.ACCEPT
+
+    def _cancelled(self) -> bool:
+        goal = self._goal
+        return self.stopping.is_set() or (goal is not None and goal.is_cancel_requested)
+
+    def _execute(self, goal_handle):
+        self._goal = goal_handle
+        try:
+            result = self.optimise(goal_handle.request.config_path,
+                                   goal_handle.request.config_yaml,
+                                   feedback=goal_handle.publish_feedback)
+        finally:
+            self._goal = None
+        if goal_handle.is_cancel_requested and not result.success:
+            goal_handle.canceled()
+        elif result.success:
+            goal_handle.succeed()
+        else:
+            goal_handle.abort()
+        return result
+
+    def _autostart(self) -> None:
+        result = self.optimise('', '')
+        if result.success:
+            self.get_logger().info(f'autostart run done: {result.pareto.n_points} Pareto points')
+
+    # -- the run ------------------------------------------------------------------------
+    def optimise(self, config_path: str, config_yaml: str, feedback=None) -> Optimise.Result:
+        result = Optimise.Result()
+        with self.busy:
+            started = time.perf_counter()
+            try:
+                self._run(config_path, config_yaml, feedback, result)
+                result.success = True
+            except EvaluationCancelled as exc:
+                result.message = f'cancelled: {exc}'
+                self._publish_progress('failed', feedback)
+            except (LgError, OSError, ValueError) as exc:
+                result.message = str(exc)
+                self.get_logger().error(f'optimisation failed: {exc}')
+                self._publish_progress('failed', feedback)
+            except Exception as exc:  # noqa: BLE001 - a bug fails the goal, not the node
+                result.message = f'internal error: {exc!r}'
+                self.get_logger().error(f'optimisation failed: {exc!r}\n'
+                                        f'{traceback.format_exc()}')
+                self._publish_progress('failed', feedback)
+            result.wall_time = time.perf_counter() - started
+        return result
+
+    def _run(self, config_path: str, config_yaml: str, feedback, result) -> None:
+        from lg_ros.gear_problem import GearProblem
+        from lg_ros.model import load_gear_params
+        from lg_ros.scm import knee_set, load_scm_config, optimise
+
+        path = config_path or self.settings['scm_config'] or None
+        config = load_scm_config(path, config_yaml or None)
+        gear_file = self.settings['gear_config'] or config.gear_config or None
+        gear = load_gear_params(gear_file)
+        self._publish_progress('running', feedback)
+        problem = GearProblem(gear, config.model, config.tire_model,
+                              gas_volume=config.gas_volume, evaluate_batch=self.evaluator)
+        run_config = {
+            'run_name': self.run_name, 'scm_config_path': str(path or ''),
+            'scm': _plain(asdict(config)), 'gear': gear.to_dict(),
+            'gas_volume': config.gas_volume, 'baseline_design': problem.baseline_design.tolist(),
+            'objective_scales': problem.scales.tolist(), 'evaluate_services': self.evaluate_services,
+        }
+        self._publish_config(run_config)
+        if self.checkpoint is not None:
+            self.checkpoint.parent.mkdir(parents=True, exist_ok=True)
+        scm = optimise(problem, checkpoint=None if self.checkpoint is None else
+                       str(self.checkpoint), progress=lambda p: self._on_progress(p, feedback),
+                       **config.scm_kwargs())
+        if scm.n_resumed:
+            self.get_logger().info(f'resumed {scm.n_resumed} designs from {self.checkpoint}; '
+                                   f'evaluated {scm.n_evaluated_here} here')
+        knee = np.zeros(len(scm.pareto_x), dtype=bool)
+        if len(scm.pareto_x):
+            knee[knee_set(scm.pareto_f, config.knee_c, config.knee_k)] = True
+        objectives = scm.pareto_f * problem.scales   # physical units
+        pareto = pareto_msg(scm.pareto_x, objectives, problem.scales, knee,
+                            self.get_clock().now().nanoseconds)
+        self.pareto_pub.publish(pareto)
+        result.pareto = pareto
+        knee_indices = np.flatnonzero(knee).tolist()
+        result.knee_indices = knee_indices
+        result.evaluations = int(scm.n_evaluations)
+        result.cache_hits = int(scm.n_cache_hits)
+        self.get_logger().info(f'Pareto set: {len(scm.pareto_x)} points, {knee.sum()} knee; '
+                               f'{scm.n_evaluations} evaluations, {scm.n_cache_hits} cache hits')
+        if self.settings['publish_drops']:
+            run_config['drops'] = self._publish_drops(problem, config, scm.pareto_x, knee)
+        run_config['result'] = {'evaluations': int(scm.n_evaluations),
+                                'cache_hits': int(scm.n_cache_hits),
+                                'wall_time': float(scm.wall_time),
+                                'n_pareto': int(len(scm.pareto_x)),
+                                'knee_indices': knee_indices,
+                                'candidates_per_level': scm.candidates_per_level,
+                                'evaluation_shares': dict(self.evaluator.shares)}
+        self._publish_config(run_config)
+        self._publish_progress('done', feedback, evaluations=scm.n_evaluations,
+                               cache_hits=scm.n_cache_hits)
+
+    def _publish_drops(self, problem, config, designs, knee) -> dict:
+        """Full drops in the bag: both baselines (the gear as loaded) and each knee design."""
+        drops = {
+            'conventional_baseline': self._run_drop(problem.baseline_design, *CONVENTIONAL, 0.0),
+            'improved_baseline': self._run_drop(problem.baseline_design, *IMPROVED, 0.0),
+            'knee': {},
+        }
+        for index in np.flatnonzero(knee):
+            drops['knee'][int(index)] = self._run_drop(
+                designs[index], problem.model, problem.tire_model, config.gas_volume)
+        return drops
+
+    def _run_drop(self, design, model: str, tire: str, gas_volume: float) -> int:
+        drop_id = self.drop_ids.take(1)[0]
+        request = RunDrop.Request(design=np.asarray(design, float).tolist(), model=model,
+                                  tire_model=tire, publish=True, drop_id=drop_id,
+                                  gas_volume=float(gas_volume))
+        for attempt in range(self.settings['retries'] + 1):
+            while not self.run_drop_client.service_is_ready():
+                if self._cancelled():
+                    raise EvaluationCancelled('cancelled while waiting for run_drop')
+                time.sleep(0.1)
+            future = self.run_drop_client.call_async(request)
+            deadline = time.monotonic() + self.settings['service_timeout']
+            while not future.done() and time.monotonic() < deadline:
+                if self._cancelled():
+                    raise EvaluationCancelled('cancelled during run_drop')
+                time.sleep(0.01)
+            if future.done() and future.result() is not None:
+                response = future.result().result
+                if not response.ok:
+                    self.get_logger().warning(f'drop {drop_id} failed: {response.error}')
+                return drop_id
+            self.run_drop_client.remove_pending_request(future)
+            self.get_logger().warning(f'run_drop {drop_id}: no answer (attempt {attempt + 1})')
+        raise LgError(f'run_drop for drop {drop_id} got no answer')
+
+    # -- outputs ------------------------------------------------------------------------
+    def _on_progress(self, progress, feedback) -> None:
+        msg = ScmProgress(level=progress.level, levels=progress.n_levels,
+                          cells_done=progress.cells_done, cells_total=progress.cells_total,
+                          evaluations=progress.evaluations, cache_hits=progress.cache_hits,
+                          pareto_candidates=progress.candidates, elapsed=progress.elapsed,
+                          status='running')
+        self._last_progress = msg
+        self._emit(msg, feedback)
+
+    def _on_status(self, status: str) -> None:
+        goal = self._goal
+        self._publish_progress(status, goal.publish_feedback if goal is not None else None)
+
+    def _publish_progress(self, status: str, feedback, **fields) -> None:
+        last = self._last_progress
+        msg = ScmProgress(level=last.level, levels=last.levels, cells_done=last.cells_done,
+                          cells_total=last.cells_total, evaluations=last.evaluations,
+                          cache_hits=last.cache_hits, pareto_candidates=last.pareto_candidates,
+                          elapsed=last.elapsed, status=status)
+        for name, value in fields.items():
+            setattr(msg, name, int(value))
+        self._emit(msg, feedback)
+
+    def _emit(self, msg: ScmProgress, feedback) -> None:
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.progress_pub.publish(msg)
+        if feedback is not None:
+            fb = Optimise.Feedback()
+            fb.progress = msg
+            feedback(fb)
+
+    def _publish_config(self, run_config: dict) -> None:
+        self.config_pub.publish(String(data=yaml.safe_dump(run_config, sort_keys=False)))
+
+    def on_shutdown(self, executor) -> None:
+        """Stop a running optimisation (its checkpoint stays) and let its thread finish."""
+        self.stopping.set()
+        deadline = time.monotonic() + 30.0
+        while self.busy.locked() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+
+
+def _plain(value):
+    """YAML-safe copy: tuples as lists."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(OptimiserNode, args, executor='multi', name='optimiser_node')
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
