@@ -36,6 +36,8 @@ def run(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else Path('out') / 'reports' / bag.name
     report = build_report(bag, out, choose=args.choose, run_missing=args.run_missing,
                           log=lambda line: print(f'lg report: {line}', file=sys.stderr))
+    if report.summary:
+        print(report.summary, end='\n\n')
     for warning in report.warnings:
         print(f'lg report: warning: {warning}', file=sys.stderr)
     print(f'report: {report.markdown.resolve()}')

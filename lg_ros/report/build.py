@@ -45,6 +45,7 @@ class Report:
     figures: dict[str, Path] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
     missing_topics: list[str] = field(default_factory=list)
+    summary: str = ''               # the comparison tables, as Markdown, for a terminal
 
     @property
     def complete(self) -> bool:
@@ -66,6 +67,8 @@ def build_report(bag_dir: str | Path, out_dir: str | Path, choose: str = 'F1',
     conventional = _conventional(run, selection, run_missing, report.warnings, log)
     _draw_figures(run, selection, conventional, report, log)
     blocks = _blocks(run, selection, conventional, report)
+    report.summary = to_markdown(_comparison_blocks(selection)
+                                 + _table2_blocks(conventional, selection)).strip()
     name = _run_name(run)
     report.markdown.write_text(to_markdown(blocks), encoding='utf-8')
     report.html.write_text(to_html(blocks, f'lg_ros report: {name}'), encoding='utf-8')
