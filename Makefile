@@ -44,8 +44,12 @@ install: interfaces
 	  --single-version-externally-managed --record $(VENV)/lg_ros-files.txt >/dev/null
 	ln -sf ../lib/lg_ros/lg $(BIN)/lg
 
+# The run's name is fixed once per make invocation, so the report finds the run's own bag.
+RUN_NAME := $(or $(RUN_NAME),run-$(shell date +%Y%m%d-%H%M%S))
+
 run: install
-	$(BIN)/lg pipeline --config config/pipeline.yaml
+	$(BIN)/lg pipeline --config config/pipeline.yaml --run-name $(RUN_NAME)
+	$(BIN)/lg report bags/$(RUN_NAME)
 
 test: install
 	$(BIN)/python -m pytest

@@ -10,6 +10,7 @@ in a request can stop the node serving.
 from __future__ import annotations
 
 import math
+import sys
 import time
 
 import numpy as np
@@ -317,7 +318,13 @@ def _msgtype(msg_type) -> str:
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(SimulatorNode, args, name='simulator_node')
+    from lg_ros.live.args import foxglove_args  # --foxglove-port N -> -p foxglove_port:=N
+    try:
+        argv = foxglove_args(list(sys.argv if args is None else args))
+    except ConfigError as exc:
+        print(f'simulator_node: error: {exc}', file=sys.stderr)
+        return 2
+    return run_node(SimulatorNode, argv, name='simulator_node')
 
 
 if __name__ == '__main__':

@@ -1,4 +1,4 @@
-"""simulator_node with foxglove_port set: a Foxglove client on loopback sees its topics live.
+"""simulator_node --foxglove-port N: a Foxglove client on loopback sees its topics live.
 
 The client (websockets, Foxglove's v1 protocol) receives the channel advertisements with
 their ros2msg schemas, subscribes to the ground force, and gets every sample of a
@@ -36,8 +36,8 @@ def _free_port() -> int:
 def live_simulator(tmp_path_factory):
     port = _free_port()
     log = tmp_path_factory.mktemp('live') / 'simulator.log'
-    proc = Proc([sys.executable, '-m', 'lg_ros.nodes.simulator_node', '--ros-args',
-                 '-r', '__node:=live_simulator', '-p', f'foxglove_port:={port}',
+    proc = Proc([sys.executable, '-m', 'lg_ros.nodes.simulator_node', '--foxglove-port',
+                 str(port), '--ros-args', '-r', '__node:=live_simulator',
                  '-p', 'publish_clock:=false'], log)
     yield proc, port
     assert proc.stop() == 0, proc.output()
