@@ -27,6 +27,7 @@ class ScmConfig:
     fd_scheme: str = 'central'               # 'central' or 'forward'
     armijo_beta: float = 1e-4                # Eq. 23
     max_expansions: int = 3                  # rounds following sequences out of the covering set
+    prune: str = 'centre'                    # periodic cells not subdivided: none, cell, centre
     batch_size: int = 1024                   # cells per evaluation batch
     knee_c: float = 100.0                    # knee set: Delta = ||r_max - r_min|| / c
     knee_k: int = 15                         # knee set: at least k points
@@ -40,7 +41,7 @@ class ScmConfig:
         return dict(divisions=self.divisions, levels=self.levels, subdivide=self.subdivide,
                     fd_step=self.fd_step, armijo_beta=self.armijo_beta,
                     fd_scheme=self.fd_scheme, batch_size=self.batch_size,
-                    max_expansions=self.max_expansions)
+                    max_expansions=self.max_expansions, prune=self.prune)
 
     def replace(self, **changes: Any) -> 'ScmConfig':
         return dataclasses.replace(self, **changes)
@@ -51,7 +52,8 @@ _POSITIVE = {'subdivide', 'fd_step', 'armijo_beta', 'batch_size', 'knee_c', 'kne
 _NON_NEGATIVE = {'levels', 'max_expansions'}
 # The gear names mirror lg_ros.model (MODELS, TIRE_MODELS); lg_ros.scm must not import it,
 # and tests/scm/test_gear_problem.py checks that the two lists agree.
-_CHOICES = {'fd_scheme': ('central', 'forward'), 'model': ('flexible', 'two_mass'),
+_CHOICES = {'fd_scheme': ('central', 'forward'), 'prune': ('none', 'cell', 'centre'),
+            'model': ('flexible', 'two_mass'),
             'tire_model': ('linear', 'hertz', 'hybrid')}
 
 

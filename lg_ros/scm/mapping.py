@@ -48,6 +48,7 @@ class CellMap:
     ok_centre: np.ndarray  # (B,) centre evaluated successfully
     v_norm: np.ndarray     # (B,) ||v|| of the (projected) direction; nan where not formed
     step: np.ndarray       # (B,) accepted step length t; 0 for self-maps and sinks
+    spread: np.ndarray     # (B, m) first-order half-range of each objective over the cell
 
 
 def _to_design(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -98,7 +99,8 @@ def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
         t[active] *= 0.5
     f_centre = np.where(ok0[:, None], F0, np.nan)
     return CellMap(cells=cells, image=image, f_centre=f_centre, ok_centre=ok0,
-                   v_norm=np.where(ok_j, v_norm, np.nan), step=accepted)
+                   v_norm=np.where(ok_j, v_norm, np.nan), step=accepted,
+                   spread=0.5 * np.abs(J) @ grid.h)
 
 
 def _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings):

@@ -25,9 +25,12 @@ import numpy as np
 from lg_ros.scm import checkpoint as ckpt
 from lg_ros.scm.cells import SINK, CellGrid
 from lg_ros.scm.mapping import MapSettings, map_cells
-from lg_ros.scm.pareto import non_dominated
+from lg_ros.scm.pareto import dominated_by, non_dominated
 from lg_ros.scm.problem import EvaluationCache, Problem
 from lg_ros.scm.unravel import PERIODIC, SINK_KIND, TRANSIENT, unravel
+
+
+PRUNE_RULES = ('none', 'cell', 'centre')
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,8 @@ class LevelCells:
     centre_x: np.ndarray    # (n, N) cell centres, in design units
     centre_f: np.ndarray    # (n, m) objectives at the centres (nan if failed)
     centre_ok: np.ndarray   # (n,)
+    v_norm: np.ndarray      # (n,) ||v|| of the descent direction (0: Pareto-critical; nan: none)
+    refined: np.ndarray     # (n,) periodic cells passed on to the next level (pruning applied)
 
 
 @dataclass(frozen=True)
@@ -68,6 +73,7 @@ class LevelStats:
     cells_mapped: int
     expansion_cells: int    # cells mapped because a sequence left the studied set
     periodic: int
+    refined: int            # periodic cells subdivided for the next level (after pruning)
     transient: int
     sink: int
     groups: int
@@ -100,7 +106,7 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
              checkpoint: str | None = None,
              progress: Callable[[ScmProgress], None] | None = None, *,
              fd_scheme: str = 'central', batch_size: int = 1024,
-             max_expansions: int = 3) -> ScmResult:
+             max_expansions: int = 3, prune: str = 'centre') -> ScmResult:
     """Pareto set of `problem` by Simple Cell Mapping with subdivision.
 
     divisions: cells per dimension of the coarse grid (int, or one per dimension).
@@ -113,6 +119,11 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     fd_scheme: 'central' (one-sided at the box) or 'forward' differences.
     batch_size: cells mapped per batch (bounds the designs lost to a kill, and the memory).
     max_expansions: rounds of mapping cells outside the studied set on refined levels.
+    prune: which periodic cells are not subdivided. 'none': none (the paper's rule).
+        'cell': those that some evaluated centre dominates even at their best first-order
+        point F - |J| h/2, cells that cannot hold a Pareto point to first order.
+        'centre': those whose centre some evaluated centre dominates (a dominance filter:
+        far fewer cells, but a Pareto cell whose centre sits off the set can be lost).
     """
     lower = np.asarray(problem.lower, dtype=float).ravel()
     upper = np.asarray(problem.upper, dtype=float).ravel()
@@ -126,6 +137,8 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
         raise ValueError(f'divisions has {len(divisions)} entries for a {dim}-variable problem')
     if levels < 0 or subdivide < 1 or batch_size < 1 or max_expansions < 0:
         raise ValueError('need levels >= 0, subdivide >= 1, batch_size >= 1, max_expansions >= 0')
+    if prune not in PRUNE_RULES:
+        raise ValueError(f"prune must be one of {', '.join(PRUNE_RULES)}, got {prune!r}")
     if not fd_step > 0 or fd_scheme not in ('central', 'forward') or not armijo_beta > 0:
         raise ValueError("need fd_step > 0, armijo_beta > 0 and fd_scheme 'central'|'forward'")
     settings = MapSettings(fd_step=float(fd_step), fd_scheme=fd_scheme,
@@ -133,7 +146,8 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     key = ckpt.fingerprint(problem, divisions=divisions, levels=int(levels),
                            subdivide=int(subdivide), fd_step=float(fd_step),
                            fd_scheme=fd_scheme, armijo_beta=float(armijo_beta),
-                           max_expansions=int(max_expansions))
+                           max_expansions=int(max_expansions),
+                           prune=prune)
 
     started = time.perf_counter()
     state = {'level': 0}
@@ -173,15 +187,21 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
         mapped = {k: v[order] for k, v in maps.items()}
         un = unravel(mapped['cells'], mapped['image'])
         kind = un.kind
+        refine = (kind == PERIODIC) & (level < levels)
+        if prune != 'none' and level < levels:
+            margin = mapped['spread'] if prune == 'cell' else 0.0 * mapped['spread']
+            refine &= ~_dominated_cells(mapped['f_centre'], mapped['ok_centre'], margin)
         centre_x = lower + grid.centre(grid.coords(un.cells)) * (upper - lower)
         level_cells.append(LevelCells(
             level=level, divisions=grid.divisions, cells=un.cells, image=un.image,
             group=un.group, step=un.step, period=un.period, kind=kind, centre_x=centre_x,
-            centre_f=mapped['f_centre'], centre_ok=mapped['ok_centre']))
+            centre_f=mapped['f_centre'], centre_ok=mapped['ok_centre'],
+            v_norm=mapped['v_norm'], refined=refine))
         candidates = int(np.count_nonzero(kind == PERIODIC))
         history.append(LevelStats(
             level=level, divisions=grid.divisions, cells_mapped=int(un.cells.size),
             expansion_cells=int(un.cells.size - cells.size), periodic=candidates,
+            refined=int(np.count_nonzero(refine)),
             transient=int(np.count_nonzero(kind == TRANSIENT)),
             sink=int(np.count_nonzero(kind == SINK_KIND)), groups=un.n_groups,
             evaluations=cache.size - size0, lookups=cache.lookups - lookups0,
@@ -189,7 +209,7 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
         report(int(un.cells.size), int(un.cells.size))
         if level == levels or candidates == 0:
             break
-        cells = grid.children(un.periodic, subdivide)
+        cells = grid.children(un.cells[refine], subdivide)
         grid = grid.refine(subdivide)
 
     last = level_cells[-1]
@@ -234,7 +254,21 @@ def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
         'image': np.concatenate([p.image for p in parts]),
         'f_centre': np.concatenate([p.f_centre for p in parts]),
         'ok_centre': np.concatenate([p.ok_centre for p in parts]),
+        'v_norm': np.concatenate([p.v_norm for p in parts]),
+        'spread': np.concatenate([p.spread for p in parts]),
     }
+
+
+def _dominated_cells(f_centre: np.ndarray, ok: np.ndarray, margin: np.ndarray) -> np.ndarray:
+    """Cells whose point F - margin some evaluated centre dominates."""
+    out = np.zeros(ok.size, bool)
+    front = f_centre[ok][non_dominated(f_centre[ok])]
+    best = np.where(ok[:, None], f_centre - margin, np.nan)
+    rows = np.flatnonzero(ok)
+    for start in range(0, rows.size, 512):
+        r = rows[start:start + 512]
+        out[r] = dominated_by(front, best[r])
+    return out
 
 
 def _count(todo: np.ndarray, batch_size: int) -> int:

@@ -26,15 +26,15 @@ def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256)
     for start in range(0, order.size, chunk):
         rows = order[start:start + chunk]
         block = G[rows]
-        alive = ~_dominated_by(front, block)
+        alive = ~dominated_by(front, block)
         rows, block = rows[alive], block[alive]
-        alive = ~_dominated_by(block, block)
+        alive = ~dominated_by(block, block)
         kept.append(rows[alive])
         front = np.concatenate([front, block[alive]])
     return np.sort(idx[np.concatenate(kept)]) if kept else idx
 
 
-def _dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+def dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """For each row of Q, whether some row of P dominates it."""
     if len(P) == 0 or len(Q) == 0:
         return np.zeros(len(Q), bool)

@@ -1,0 +1,81 @@
+"""`lg optimise` end to end on the gear (a shrunken quick config), and its bad-input paths."""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+LG = [sys.executable, '-c', 'import sys; from lg_ros.cli import main; sys.exit(main())']
+
+
+def _lg(*args, **kw):
+    return subprocess.run(LG + list(args), capture_output=True, text=True, cwd=ROOT, **kw)
+
+
+@pytest.fixture(scope='module')
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp('optimise')
+    # 3^4 coarse cells only: ~130 drops through the whole pipeline (refinement is tested
+    # in test_optimise.py; the quick config's own run is in bench/bench_scm.py)
+    proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--set', 'divisions=3',
+               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.npz'), '--out', str(out),
+               timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    return out, proc
+
+
+def test_outputs(run):
+    out, proc = run
+    summary = json.loads((out / 'summary.json').read_text())
+    rows = list(csv.DictReader(open(out / 'pareto.csv')))
+    knee = list(csv.DictReader(open(out / 'knee.csv')))
+    assert len(rows) == summary['pareto_points'] > 5
+    assert len(knee) == summary['knee_points'] >= 5
+    assert {r['index'] for r in knee} == {r['index'] for r in rows if r['knee'] == '1'}
+    for r in rows:
+        for name in ('P0', 'A0', 'k2', 'c2', 'F1', 'F4', 'efficiency', 'max_stroke'):
+            float(r[name])
+        assert float(r['F2']) < 0 and float(r['F2_normalised']) < 0
+    assert (out / 'pareto.png').stat().st_size > 10000
+    assert summary['config']['divisions'] == 3 and len(summary['levels']) == 1
+    assert [q['quantity'] for q in summary['chosen']['comparison']][0] == 'peak |acceleration|'
+    # the chosen design is the knee point of lowest F1
+    chosen = min(knee, key=lambda r: float(r['F1']))
+    assert float(chosen['P0']) == summary['chosen']['design']['P0']
+    assert 'Pareto points' in proc.stdout and 'SCM level' in proc.stderr   # the tqdm bar
+
+
+def test_rerun_resumes_from_the_checkpoint_without_simulating(run):
+    out, first = run
+    proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--set', 'divisions=3',
+               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.npz'), '--out',
+               str(out / 'again'), '--no-progress', timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    a = json.loads((out / 'summary.json').read_text())
+    b = json.loads((out / 'again' / 'summary.json').read_text())
+    assert b['evaluated_this_process'] == 0 and b['resumed_from_checkpoint'] == a['evaluations']
+    assert (out / 'pareto.csv').read_text() == (out / 'again' / 'pareto.csv').read_text()
+
+
+@pytest.mark.parametrize('args,needle', [
+    (['--set', 'levels=-1'], 'levels'),
+    (['--set', 'colour=red'], "'colour'"),
+    (['--set', 'divisions'], 'KEY=VALUE'),
+    (['--config', 'no/such.yaml'], 'no/such.yaml'),
+])
+def test_bad_input_is_one_line_exit_2(args, needle, tmp_path):
+    proc = _lg('optimise', '--config', 'config/scm_quick.yaml', *args, '--out', str(tmp_path),
+               timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+
+
+def test_checkpoint_of_other_settings_is_refused(run, tmp_path):
+    out, _ = run
+    proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--checkpoint',
+               str(out / 'ck.npz'), '--out', str(tmp_path), '--no-progress', timeout=120)
+    assert proc.returncode == 2 and 'different settings' in proc.stderr

@@ -1,0 +1,67 @@
+"""GearProblem: the adapter between the gear model and SCM."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, MODELS, TIRE_MODELS, load_gear_params
+from lg_ros.scm import GearProblem, Problem
+from lg_ros.scm.config import _CHOICES
+
+
+@pytest.fixture(scope='module')
+def params():
+    return load_gear_params()
+
+
+def test_import_scm_does_not_import_the_model():
+    code = ('import sys, lg_ros.scm; '
+            'print(any(m.startswith("lg_ros.model") for m in sys.modules))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == 'False'
+
+
+def test_config_choices_match_the_model():
+    assert tuple(_CHOICES['model']) == tuple(MODELS)
+    assert tuple(_CHOICES['tire_model']) == tuple(TIRE_MODELS)
+
+
+def test_bounds_normalisation_and_batch(params):
+    p = GearProblem(params)
+    assert isinstance(p, Problem)
+    np.testing.assert_array_equal(p.lower, DESIGN_LOWER)
+    np.testing.assert_array_equal(p.upper, DESIGN_UPPER)
+    assert p.params.V0 == DESIGN_V0 and p.baseline_params.V0 == params.V0
+    # at the baseline's own gas volume the baseline design normalises to (1, -1, 1, 1)
+    same = GearProblem(params, gas_volume=params.V0)
+    F, ok = same.evaluate(same.baseline_design[None])
+    assert ok[0]
+    np.testing.assert_allclose(F[0], [1.0, -1.0, 1.0, 1.0], rtol=1e-12)
+    X = np.array([DESIGN_LOWER, DESIGN_UPPER, 0.5 * (DESIGN_LOWER + DESIGN_UPPER)])
+    F, ok = p.evaluate(X)
+    assert F.shape == (3, 4) and ok.all() and np.all(F[:, 1] < 0)
+    d = p.describe(X)
+    np.testing.assert_allclose(d['F1'] / p.scales[0], F[:, 0])
+    assert np.all(d['efficiency'] > 0) and np.all(d['max_stroke'] > 0)
+
+
+def test_failed_design_is_reported_failed(params):
+    # on a 10 t gear the softest, least damped strut in the box bottoms out
+    heavy = GearProblem(params.replace(M=10000.0), gas_volume=params.V0)
+    X = np.array([[1e6, 1e-3, 1e6, 2e4], heavy.baseline_design])
+    F, ok = heavy.evaluate(X)
+    assert list(ok) == [False, True] and np.all(np.isnan(F[0]))
+    assert 'bottomed' in heavy.describe(X[:1])['error'][0]
+    # a baseline that fails cannot normalise the objectives
+    from lg_ros.errors import LgError
+    with pytest.raises(LgError, match='baseline'):
+        GearProblem(params.replace(M=14000.0))
+
+
+def test_bad_model_names_are_config_errors(params):
+    from lg_ros.errors import ConfigError
+    with pytest.raises(ConfigError, match='tire_model'):
+        GearProblem(params, tire_model='Hybrid')
+    with pytest.raises(ConfigError, match='model'):
+        GearProblem(params, model='rigid')
