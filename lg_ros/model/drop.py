@@ -101,9 +101,9 @@ class _Problem:
     nsteps: int
 
 
-def _problem(p: GearParams, model: str, u_init: np.ndarray) -> _Problem:
+def _problem(p: GearParams, model: str, u_init: np.ndarray, step: float = STEP) -> _Problem:
     st = build_structure(p, model)
-    nsteps = int(round(p.Tf / STEP))
+    nsteps = int(round(p.Tf / step))
     arrays = (np.ascontiguousarray(st.mass), np.ascontiguousarray(st.damping),
               np.ascontiguousarray(st.stiffness), st.gravity.copy(),
               np.ascontiguousarray(st.coupling), np.linalg.inv(st.mass), st.stress1_u.copy(),
@@ -186,28 +186,31 @@ class Evaluation:
 
 def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
                   model: str = 'flexible', tire_model: str | None = None,
-                  dt_out: float = 1e-3) -> DropResult:
+                  dt_out: float = 1e-3, *, step: float | None = None) -> DropResult:
     """Simulate one drop from touchdown to Tf and return its time series and objectives.
 
     design = [P0, A0, k2, c2] (None: the values in params). dt_out must be a multiple of the
     integrator step STEP. A bottomed or diverged drop returns ok=False, NaN objectives and
     the error; its time series are kept up to the failure (a bottomed drop runs on its stop).
+    `step` overrides the integrator's steps with one uniform step, for convergence studies;
+    objectives then differ from evaluate_designs' by the discretisation error.
     """
     tire = _check_model(model, tire_model)
     design_arr = np.array(params.design if design is None else check_design(design))
-    ratio = dt_out / STEP
+    coarse, sub, window = (STEP, FINE_SUBSTEPS, FINE_WINDOW) if step is None else (step, 1, 0.0)
+    ratio = dt_out / coarse
     every = int(round(ratio))
     if every < 1 or abs(ratio - every) > 1e-9 * ratio:
         raise ValueError(f'dt_out must be a positive multiple of the integrator step '
-                         f'{STEP:g} s, got {dt_out!r}')
+                         f'{coarse:g} s, got {dt_out!r}')
     p = params if design is None else params.with_design(design_arr)
-    prob = _problem(p, model, initial_displacement(p, model))
+    prob = _problem(p, model, initial_displacement(p, model), coarse)
     n = prob.structure.n
     rows = prob.nsteps // every + 1
     rec = np.full((rows, core.N_REC_FIXED + 3 * n), np.nan)
     metrics = np.empty(core.N_METRICS)
-    status = core.drop_one(*prob.arrays, pack_parameters(p), _TIRE_CODES[tire], STEP,
-                           prob.nsteps, FINE_SUBSTEPS, FINE_WINDOW, False, every, rec, metrics)
+    status = core.drop_one(*prob.arrays, pack_parameters(p), _TIRE_CODES[tire], coarse,
+                           prob.nsteps, sub, window, False, every, rec, metrics)
     ok = status == core.OK
     u = rec[:, core.N_REC_FIXED:core.N_REC_FIXED + n]
     v = rec[:, core.N_REC_FIXED + n:core.N_REC_FIXED + 2 * n]
@@ -219,7 +222,7 @@ def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
     metric_values = {name: float(metrics[i]) if ok else math.nan
                      for name, i in _METRIC_INDEX.items()}
     return DropResult(
-        t=rec[:, core.R_T] if ok else np.arange(rows) * dt_out,
+        t=np.arange(rows) * dt_out,
         fuselage_displacement=u[:, 0], fuselage_velocity=v[:, 0], fuselage_acceleration=a[:, 0],
         stroke=rec[:, core.R_S], stroke_rate=rec[:, core.R_SD], strut_force=rec[:, core.R_FS],
         air_force=rec[:, core.R_FA], oil_force=rec[:, core.R_FL],

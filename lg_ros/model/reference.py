@@ -383,3 +383,36 @@ def reference_drop(params: GearParams, design=None, model: str = 'flexible',
     """One drop by scipy Radau (rtol <= 1e-7 for acceptance), objectives and metrics."""
     p = params if design is None else params.with_design(design)
     return _Drop(p, model, 'hybrid' if tire_model is None else tire_model, rtol).run()
+
+
+def _reference_job(job: tuple) -> ReferenceResult:
+    params, design, model, tire_model, rtol = job
+    result = reference_drop(params, design, model, tire_model, rtol)
+    result.sample = None          # a closure over the solution: not for another process
+    return result
+
+
+def reference_batch(jobs: list[tuple], rtol: float = 1e-7,
+                    processes: int = 2) -> list[ReferenceResult]:
+    """reference_drop for each (params, design, model, tire_model), in worker processes."""
+    import multiprocessing
+    tasks = [(*job, rtol) for job in jobs]
+    if processes <= 1:
+        return [_reference_job(t) for t in tasks]
+    # spawn: the parent may hold numba's worker threads, which fork does not copy safely.
+    with multiprocessing.get_context('spawn').Pool(processes) as pool:
+        return pool.map(_reference_job, tasks, chunksize=1)
+
+
+def acceptance_designs(params: GearParams) -> list[tuple[str, GearParams, np.ndarray]]:
+    """The accuracy-acceptance designs: the baseline (its own V0), the 16 corners of the
+    Table-3 box and the paper's optimum (both at V0 = 6.5e-3)."""
+    import itertools
+    from lg_ros.model.design import DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, PAPER_OPTIMUM
+    box = params.replace(V0=DESIGN_V0)
+    designs = [('baseline', params, np.array(params.design))]
+    for i, corner in enumerate(itertools.product(*zip(DESIGN_LOWER, DESIGN_UPPER))):
+        label = ''.join('+' if c == hi else '-' for c, hi in zip(corner, DESIGN_UPPER))
+        designs.append((f'corner{i:02d}{label}', box, np.array(corner)))
+    designs.append(('optimum', box, PAPER_OPTIMUM.copy()))
+    return designs

@@ -1,0 +1,27 @@
+"""Shared gear fixtures for the model tests."""
+from __future__ import annotations
+
+import pytest
+
+from lg_ros.model import DESIGN_V0, GearParams, load_gear_params
+
+
+@pytest.fixture(scope='session')
+def baseline() -> GearParams:
+    """The packaged config/gear.yaml (Table 1, completed)."""
+    return load_gear_params()
+
+
+@pytest.fixture(scope='session')
+def box_gear(baseline: GearParams) -> GearParams:
+    """The gear of the optimisation: V0 = 6.5e-3 m^3 (Table 3)."""
+    return baseline.replace(V0=DESIGN_V0)
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    import conftest_accuracy
+    if conftest_accuracy.WORST:
+        terminalreporter.section('drop accuracy vs Radau reference (worst case per metric)')
+        for metric, (error, case) in sorted(conftest_accuracy.WORST.items()):
+            unit = ' s' if metric == 'settling_time' else ' (relative)'
+            terminalreporter.write_line(f'{metric:<16} {error:.2e}{unit}  at {case}')

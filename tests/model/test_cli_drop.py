@@ -1,0 +1,67 @@
+"""`lg drop` end to end, as a user runs it (a subprocess of the lg entry point)."""
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+LG = [sys.executable, '-c', 'import sys; from lg_ros.cli import main; sys.exit(main())']
+REPO = Path(__file__).resolve().parents[2]
+
+
+def lg(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run([*LG, *args], cwd=cwd, capture_output=True, text=True, timeout=300,
+                          env={'PYTHONPATH': str(REPO), 'PATH': '/usr/bin:/bin',
+                               'MPLBACKEND': 'Agg', 'HOME': str(cwd)})
+
+
+def test_baseline_drop_table_csv_plots_and_paper_comparison(tmp_path: Path) -> None:
+    out = lg('drop', '--plot', 'drop.png', '--csv', 'drop.csv', cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    for word in ('efficiency', 'peak_tire_force', 'settling_time', 'F1 = int a^2 dt',
+                 'F3 = max|sigma_avg_1|', 'ratio conventional/improved', '0.76'):
+        assert word in out.stdout
+    assert (tmp_path / 'drop.png').stat().st_size > 10_000
+    assert (tmp_path / 'drop_efficiency.png').stat().st_size > 10_000
+    with open(tmp_path / 'drop.csv') as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 5001
+    assert float(rows[-1]['t [s]']) == pytest.approx(5.0)
+    assert max(float(r['tire_force [N]']) for r in rows) > 0
+
+
+def test_design_model_and_tire_options(tmp_path: Path) -> None:
+    out = lg('drop', '--design', '1.13e6,5.17e-4,1.13e6,2.7e4', '--model', 'two_mass',
+             '--tire', 'linear', '--no-compare', cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert 'model=two_mass tire=linear' in out.stdout and 'P0=1.13e+06' in out.stdout
+    assert 'paper (Table 2)' not in out.stdout
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--design', '1,2,3'], '4 comma-separated values'),
+    (['--design', '1e6,5e-4,x,2e4'], 'must be numbers'),
+    (['--design', '1e6,-5e-4,1e6,2e4'], 'A0 = -0.0005 must be positive'),
+    (['--model', 'rigid'], 'invalid choice'),
+    (['--tire', 'soft'], 'invalid choice'),
+    (['--config', 'absent.yaml'], 'no such gear config file'),
+    (['--config', 'bad.yaml'], 'M: must be > 0'),
+    (['--csv', 'no/such/dir/x.csv'], 'no such directory'),
+])
+def test_bad_input_exits_2_with_one_line(tmp_path: Path, args: list[str], message: str) -> None:
+    text = (REPO / 'config' / 'gear.yaml').read_text().replace('M: 3000.0', 'M: -1.0')
+    (tmp_path / 'bad.yaml').write_text(text)
+    out = lg('drop', *args, cwd=tmp_path)
+    assert out.returncode == 2
+    assert out.stdout == ''
+    assert len(out.stderr.strip().splitlines()) == 1 and message in out.stderr
+    assert 'Traceback' not in out.stderr
+
+
+def test_a_failed_drop_is_reported_failed(tmp_path: Path) -> None:
+    out = lg('drop', '--design', '1e5,5e-4,1e6,2e4', '--no-compare', cwd=tmp_path)
+    assert out.returncode == 1
+    assert 'FAILED: bottomed' in out.stdout and 'drop failed: bottomed' in out.stderr

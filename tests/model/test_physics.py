@@ -1,0 +1,131 @@
+"""Physics checks that can fail: structure, energy, statics, model convergence, hybrid law."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from lg_ros.model import MODELS, GearParams, simulate_drop
+from lg_ros.model.structure import ELEMENT_MASS, ELEMENT_STIFFNESS, NODE_STRAIN, build_structure
+
+
+@pytest.mark.parametrize('model', MODELS)
+def test_mass_matrix_sums_to_total_mass(baseline: GearParams, model: str) -> None:
+    st = build_structure(baseline, model)
+    total = baseline.M + baseline.m1 + baseline.m2 + baseline.m_wheel
+    assert st.mass.sum() == pytest.approx(total, rel=1e-12)
+    assert np.allclose(st.mass, st.mass.T)
+    assert np.all(np.linalg.eigvalsh(st.mass) > 0)
+    # Gravity (appendix lumping) carries the same weight, minus the lift.
+    assert st.gravity.sum() == pytest.approx(total * baseline.g - baseline.lift, rel=1e-12)
+
+
+def test_stiffness_has_a_rigid_body_null_space(baseline: GearParams) -> None:
+    st = build_structure(baseline, 'flexible')
+    for matrix in (st.stiffness, st.damping):
+        assert np.allclose(matrix, matrix.T)
+        for rod in range(2):           # each rod translates rigidly without strain
+            mode = np.zeros(8)
+            mode[4 * rod:4 * rod + 4] = 1.0
+            assert np.abs(matrix @ mode).max() <= 1e-9 * np.abs(matrix).max()
+        assert np.linalg.matrix_rank(matrix) == 6      # and nothing else is free
+        assert np.linalg.eigvalsh(matrix).min() > -1e-6 * np.abs(matrix).max()
+    assert ELEMENT_MASS.sum() == pytest.approx(1.0)
+    assert np.allclose(ELEMENT_STIFFNESS.sum(axis=1), 0.0)
+    # The cubic shape functions reproduce a linear field: du/dxi = 1 at every node.
+    assert np.allclose(NODE_STRAIN @ np.array([0, 1 / 3, 2 / 3, 1]), 1.0)
+
+
+def _energy(p: GearParams, model: str, r) -> tuple[np.ndarray, np.ndarray]:
+    """Total and kinetic energy along a drop with a conservative gear and a linear tire."""
+    st = build_structure(p, model)
+    idx = list(range(8)) if model == 'flexible' else [0, 4]
+    u, v = r.nodal_displacement[:, idx], r.nodal_velocity[:, idx]
+    kinetic = 0.5 * np.einsum('ti,ij,tj->t', v, st.mass, v)
+    elastic = 0.5 * np.einsum('ti,ij,tj->t', u, st.stiffness, u) - u @ st.gravity
+    s, d = r.stroke, r.tire_deflection
+    assert s.max() < p.s_max
+    air = p.P0 * p.V0 ** p.gamma / (p.gamma - 1) * (
+        (p.V0 - p.A * np.clip(s, 0, None)) ** (1 - p.gamma) - p.V0 ** (1 - p.gamma))
+    strut = np.where(s <= 0, p.P0 * p.A * s + 0.5 * p.k_stop * s ** 2, air)
+    tire = np.where(d > 0, 0.5 * p.k2 * d ** 2, 0.0)
+    return kinetic + elastic + strut + tire, kinetic
+
+
+@pytest.fixture(scope='module')
+def conservative(baseline: GearParams) -> GearParams:
+    """Rod damping, oil, friction, stop dampers and tire damping off; stop springs stay."""
+    return baseline.replace(zeta_rod=0.0, km=0.0, kn=0.0, rho_oil=0.0, c2=0.0, c_stop=0.0,
+                            Tf=1.0)
+
+
+@pytest.mark.parametrize('model, step', [('two_mass', None), ('flexible', 2.5e-5)])
+def test_energy_is_conserved_without_dissipation(conservative: GearParams, model: str,
+                                                 step: float | None) -> None:
+    # Over 1 s the gear bounces off the tire and slams its extension stop, which sets the
+    # undamped rods ringing at kHz; the flexible model needs steps that resolve the ringing,
+    # since the default 1 ms steps are L-stable and damp what they cannot resolve.
+    r = simulate_drop(conservative, model=model, tire_model='linear', step=step)
+    assert r.ok
+    assert r.tire_deflection.min() < 0 and r.stroke[100:].min() < 0   # flight and stop slam
+    total, kinetic = _energy(conservative, model, r)
+    assert np.abs(total - total[0]).max() <= 1e-3 * kinetic[0]
+
+
+def test_flexible_energy_with_default_steps_until_the_stop_slam(conservative: GearParams
+                                                                 ) -> None:
+    r = simulate_drop(conservative, model='flexible', tire_model='linear')
+    total, kinetic = _energy(conservative, 'flexible', r)
+    before_slam = r.t < r.t[100 + np.argmax(r.stroke[100:] <= 0)]
+    assert before_slam.sum() > 300
+    assert np.abs(total[before_slam] - total[0]).max() <= 1e-3 * kinetic[0]
+
+
+@pytest.mark.parametrize('model', MODELS)
+@pytest.mark.parametrize('tire', ['linear', 'hertz', 'hybrid'])
+def test_final_state_is_the_static_equilibrium(baseline: GearParams, model: str,
+                                               tire: str) -> None:
+    p = baseline.replace(Tf=15.0)
+    r = simulate_drop(p, model=model, tire_model=tire)
+    assert r.ok
+    above_strut = (p.M + p.m1) * p.g - p.lift            # weight on the air spring
+    on_tire = p.total_mass * p.g - p.lift
+    stroke = brentq(lambda s: p.P0 * p.A * (p.V0 / (p.V0 - p.A * s)) ** p.gamma - above_strut,
+                    0.0, p.s_max)
+    if tire == 'hertz':
+        deflection = brentq(lambda d: p.hertz_stiffness * d ** p.e - on_tire, 0.0, 1.0)
+    else:                                                # hybrid ends on the linear law
+        deflection = on_tire / p.k2
+    assert r.stroke[-1] == pytest.approx(stroke, rel=1e-4)
+    assert r.tire_deflection[-1] == pytest.approx(deflection, rel=1e-4)
+    assert r.tire_force[-1] == pytest.approx(on_tire, rel=1e-4)
+
+
+def test_flexible_converges_to_two_mass_as_rods_stiffen(baseline: GearParams) -> None:
+    rigid = simulate_drop(baseline, model='two_mass', tire_model='linear')
+    keys = ('peak_tire_force', 'max_stroke', 'efficiency', 'final_displacement')
+    gaps = []
+    for scale in (1.0, 10.0, 100.0):
+        flexible = simulate_drop(baseline.replace(E_rod=baseline.E_rod * scale),
+                                 model='flexible', tire_model='linear')
+        gaps.append(max(abs(flexible.metrics[k] / rigid.metrics[k] - 1) for k in keys)
+                    + abs(flexible.objectives[2] / rigid.objectives[2] - 1))
+    assert gaps[0] > gaps[1] > gaps[2]
+    assert gaps[2] < 1e-3
+
+
+def test_hybrid_switches_exactly_once_on_a_drop_without_bounce(baseline: GearParams) -> None:
+    r = simulate_drop(baseline, model='flexible', tire_model='hybrid')
+    assert r.ok and r.tire_deflection[1:].min() > 0      # no bounce: always in contact
+    assert r.law_switches == 1
+    assert np.count_nonzero(np.diff(r.tire_law)) == 1
+    assert r.tire_mode_names[r.tire_mode[1]] == 'hertz'
+    assert r.tire_mode_names[r.tire_mode[-1]] == 'linear'
+    switch = np.argmax(np.diff(r.tire_law) != 0) + 1
+    # It ends the first impact episode: after the first maximum of d, at the next minimum.
+    assert r.t[np.argmax(r.tire_deflection)] < r.t[switch]
+    d = r.tire_deflection
+    risen = d[switch] - d[np.argmax(d):switch].min()
+    assert baseline.switch_hysteresis - 1e-4 <= risen < baseline.switch_hysteresis + 5e-4
+    hertz = simulate_drop(baseline, model='flexible', tire_model='hertz')
+    assert hertz.law_switches == 0 and set(hertz.tire_mode[1:]) == {2}
