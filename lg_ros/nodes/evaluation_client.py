@@ -108,7 +108,8 @@ class ServiceEvaluator:
                     self.shares[sim.service] += len(rows)
                     continue
                 self.probation.fail(sim)
-                attempts[rows] += 1
+                if response is not None:   # a wrong answer counts; silence is only re-sent
+                    attempts[rows] += 1
                 failed.append(rows)
             pending = np.concatenate(failed) if failed else np.zeros(0, dtype=int)
             given_up = pending[attempts[pending] > self.retries]
@@ -159,7 +160,7 @@ class ServiceEvaluator:
         shares = proportional_split(len(pending), [s.designs_per_s for s in live])
         start = 0
         for sim, share in zip(live, shares):
-            queued = 0
+            queued, first = 0, len(calls)
             for lo in range(start, start + share, self.request_size):
                 rows = pending[lo:min(lo + self.request_size, start + share)]
                 request = self._srv.Request(
@@ -170,7 +171,7 @@ class ServiceEvaluator:
                 future.add_done_callback(self._notify)
                 queued += len(rows)
                 self._deadlines[future] = time.monotonic() + request_deadline(
-                    queued, sim.designs_per_s, self.timeout)
+                    queued, len(calls) - first + 1, sim.designs_per_s, self.timeout)
                 calls.append((sim, rows, future, time.monotonic()))
             start += share
         return calls

@@ -1,0 +1,88 @@
+"""recorder_node: a SIGINT mid-drop leaves a bag both readers open; an existing bag
+directory is refused before anything is recorded."""
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+
+def open_with_both_readers(bag_dir: Path) -> dict[str, int]:
+    """Message counts per topic; every message decodes with rosbags and with mcap_ros2."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    counts: dict[str, int] = {}
+    with AnyReader([bag_dir]) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    mcap_counts: dict[str, int] = {}
+    with open(next(bag_dir.glob('*.mcap')), 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        stats = reader.get_summary().statistics  # present only in a closed, indexed file
+        assert stats is not None and stats.message_count == sum(counts.values())
+        for _, channel, _, _ in reader.iter_decoded_messages():
+            mcap_counts[channel.topic] = mcap_counts.get(channel.topic, 0) + 1
+    assert mcap_counts == counts
+    return counts
+
+
+def test_sigint_mid_drop_leaves_a_valid_bag(start_node, ros, tmp_path):
+    from lg_interfaces.srv import RunDrop
+    from lg_interfaces.msg import GearState
+    from lg_ros.nodes.qos import series_qos
+    bag_dir = tmp_path / 'interrupted'
+    recorder = start_node('recorder_node', '-p', f'output_dir:={bag_dir}',
+                          '-p', 'drain_idle:=0.2', '-p', 'drain_timeout:=0.5')
+    start_node('simulator_node', '-p', 'min_subscribers:=1', '-p', 'real_time_factor:=1.0')
+    seen = []
+    watch = ros.node.create_subscription(GearState, '/landing_gear/gear_state',
+                                         lambda msg: seen.append(msg.drop_id), series_qos())
+    run_drop = ros.client(RunDrop, '/landing_gear/simulator/run_drop')
+    while watch.get_publisher_count() < 1:
+        time.sleep(0.01)
+    replies = []
+    caller = threading.Thread(target=lambda: replies.append(
+        ros.call(run_drop, RunDrop.Request(publish=True), timeout=120)), daemon=True)
+    caller.start()
+    # In real time a drop takes 5 s to publish: interrupt the recorder within it.
+    deadline = time.monotonic() + 120
+    while len(seen) < 500:
+        assert time.monotonic() < deadline, recorder.output()
+        time.sleep(0.01)
+    assert recorder.stop() == 0, recorder.output()
+    counts = open_with_both_readers(bag_dir)
+    assert 0 < counts['/landing_gear/gear_state'] < 5001, counts
+    assert (bag_dir / 'metadata.yaml').is_file()
+    caller.join(timeout=120)
+    ros.node.destroy_subscription(watch)
+    assert replies and replies[0].result.ok  # the simulator served on, recorder gone
+
+
+def test_existing_output_directory_is_refused(start_node, tmp_path):
+    existing = tmp_path / 'taken'
+    existing.mkdir()
+    (existing / 'keep.txt').write_text('not a bag')
+    recorder = start_node('recorder_node', '-p', f'output_dir:={existing}')
+    assert recorder.popen.wait(timeout=60) == 2
+    assert 'exists already; refusing to overwrite' in recorder.output()
+    assert sorted(p.name for p in existing.iterdir()) == ['keep.txt']
+
+
+@pytest.mark.parametrize('name', ['', 'relative'])
+def test_bag_path_from_run_name(start_node, tmp_path, name):
+    """bags_dir/run_name is the bag; with no run_name a dated one is made up."""
+    bags = tmp_path / 'bags'
+    args = ['-p', f'bags_dir:={bags}'] + (['-p', f'run_name:={name}'] if name else [])
+    recorder = start_node('recorder_node', *args)
+    deadline = time.monotonic() + 60
+    while not bags.exists() or not any(bags.iterdir()):
+        assert time.monotonic() < deadline, recorder.output()
+        time.sleep(0.05)
+    assert recorder.stop() == 0
+    (bag,) = bags.iterdir()
+    assert bag.name == name if name else bag.name.startswith('run-')
+    assert open_with_both_readers(bag) == {}
