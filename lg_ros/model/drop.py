@@ -44,7 +44,8 @@ _METRIC_INDEX = {'efficiency': core.M_EFFICIENCY, 'peak_tire_force': core.M_PEAK
                  'final_displacement': core.M_FINAL_U0}
 _STATUS_TEXT = {core.BOTTOMED: 'bottomed', core.NONFINITE: 'non-finite state',
                 core.NEWTON_FAILED: 'force iteration did not converge',
-                core.DIVERGED: 'diverged'}
+                core.DIVERGED: f'diverged (fuselage beyond {core.DIVERGED_DISPLACEMENT:g} m '
+                               f'or forces beyond 1e300 N)'}
 
 
 def _check_model(model: str, tire_model: str | None) -> str:
