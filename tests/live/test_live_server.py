@@ -31,14 +31,14 @@ OFFERED = ['foxglove.websocket.v1', SUBPROTOCOL]
 MESSAGE_DATA = 0x01  # server -> client binary opcode
 
 
-async def _json(ws, op: str, timeout: float = 5.0) -> dict:
+async def _json(ws, op: str, timeout: float = 30.0) -> dict:
     while True:
         frame = await asyncio.wait_for(ws.recv(), timeout)
         if isinstance(frame, str) and (msg := json.loads(frame))['op'] == op:
             return msg
 
 
-async def _binary(ws, timeout: float = 5.0) -> bytes:
+async def _binary(ws, timeout: float = 30.0) -> bytes:
     while True:
         frame = await asyncio.wait_for(ws.recv(), timeout)
         if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:

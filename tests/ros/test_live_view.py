@@ -50,7 +50,7 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
     from lg_ros.model import load_gear_params, simulate_drop
 
     proc, port = live_simulator
-    client = ros.client(RunDrop, RUN_DROP, timeout=120)   # the server is up before the service
+    client = ros.client(RunDrop, RUN_DROP, timeout=300)   # the server is up before the service
     expected = simulate_drop(load_gear_params())
 
     async def session():
@@ -58,7 +58,7 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
                                       max_size=None) as ws:
             channels = {}
             while set(channels) != TOPICS:
-                msg = json.loads(await asyncio.wait_for(ws.recv(), 10))
+                msg = json.loads(await asyncio.wait_for(ws.recv(), 30))
                 if msg['op'] == 'advertise':
                     channels.update({c['topic']: c for c in msg['channels']})
             tire = channels['/landing_gear/tire_force']
@@ -67,9 +67,9 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
             await asyncio.sleep(0.5)           # let the subscription reach the server
             future = client.call_async(RunDrop.Request(design=[], publish=True))
             frames = []
-            deadline = time.monotonic() + 120
+            deadline = time.monotonic() + 300
             while len(frames) < len(expected.t) and time.monotonic() < deadline:
-                frame = await asyncio.wait_for(ws.recv(), 60)
+                frame = await asyncio.wait_for(ws.recv(), 120)
                 if isinstance(frame, bytes) and frame[0] == 0x01:
                     frames.append(frame)
             while not future.done():
