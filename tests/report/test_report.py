@@ -74,6 +74,15 @@ def _snapshot(path: Path) -> dict[str, tuple[int, int]]:
             for p in sorted(path.rglob('*'))} | {'.': (0, path.stat().st_mtime_ns)}
 
 
+def _can_mount_read_only(scratch: Path) -> bool:
+    """True when this root may make a private read-only bind mount (unshare -m)."""
+    probe = scratch / 'probe'
+    probe.mkdir()
+    script = f'mount --bind {probe} {probe} && mount -o remount,ro,bind {probe} && ! touch {probe}/x'
+    return shutil.which('unshare') is not None and subprocess.run(
+        ['unshare', '-m', 'sh', '-c', script], capture_output=True).returncode == 0
+
+
 def test_report_runs_on_a_read_only_bag(full_bag, tmp_path):
     bag = tmp_path / 'ro' / full_bag.name
     shutil.copytree(full_bag, bag)
@@ -84,7 +93,7 @@ def test_report_runs_on_a_read_only_bag(full_bag, tmp_path):
     out = tmp_path / 'out'
     command = [sys.executable, '-c', 'import sys; from lg_ros.cli import main; sys.exit(main())',
                'report', str(bag), '--out', str(out)]
-    if os.geteuid() == 0 and shutil.which('unshare'):
+    if os.geteuid() == 0 and _can_mount_read_only(tmp_path):
         # root ignores file modes: make the bag's directory a read-only mount instead.
         ro = str(bag.parent)
         script = f'mount --bind {ro} {ro} && mount -o remount,ro,bind {ro} && exec "$@"'
