@@ -78,7 +78,8 @@ def _can_mount_read_only(scratch: Path) -> bool:
     """True when this root may make a private read-only bind mount (unshare -m)."""
     probe = scratch / 'probe'
     probe.mkdir()
-    script = f'mount --bind {probe} {probe} && mount -o remount,ro,bind {probe} && ! touch {probe}/x'
+    script = (f'mount --bind {probe} {probe} && mount -o remount,ro,bind {probe} '
+              f'&& ! touch {probe}/x')
     return shutil.which('unshare') is not None and subprocess.run(
         ['unshare', '-m', 'sh', '-c', script], capture_output=True).returncode == 0
 
