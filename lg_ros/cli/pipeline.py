@@ -38,7 +38,7 @@ class PipelineOptions:
     scm_config: Path | None = None            # an SCM file; else `scm` (inline) is the goal
     scm: dict = field(default_factory=dict)
     params_files: dict = field(default_factory=dict)  # node -> ROS params file
-    startup_timeout: float = 120.0
+    startup_timeout: float = 300.0
     stop_timeout: float = 60.0
     progress: bool = True
 
@@ -69,7 +69,7 @@ class PipelineOptions:
             scm_config=rel(doc.get('scm_config')),
             scm=dict(doc.get('scm') or {}),
             params_files={node: rel(p) for node, p in (doc.get('params_files') or {}).items()},
-            startup_timeout=float(doc.get('startup_timeout', 120.0)),
+            startup_timeout=float(doc.get('startup_timeout', 300.0)),
             stop_timeout=float(doc.get('stop_timeout', 60.0)))
         overrides = {k: v for k, v in overrides.items() if v is not None}
         for key in ('bags_dir', 'gear_config', 'scm_config'):
@@ -174,18 +174,24 @@ def run_pipeline(options: PipelineOptions) -> PipelineRun:
     procs = {}
     client = None
     try:
+        client = _GoalClient(domain_id)
         procs['recorder'] = start_node('recorder', [str(executable('recorder_node')), *ros_args(
             [files['recorder']], {'run_name': run_name, 'bags_dir': str(bags_dir)})],
             env, log_dir)
-        for name in sim_names:
+        for i, name in enumerate(sim_names):
             procs[name] = start_node(name, [str(executable('simulator_node')), *ros_args(
                 [gear, files['simulator']], {'min_subscribers': 1},
                 {'__node': name} if name != 'simulator' else {})], env, log_dir)
+            if i == 0 and n > 1:
+                # The first one compiles the model into numba's cache (minutes on a fresh
+                # install); the others then load it instead of all compiling at once.
+                client.wait_for_service(services[0], procs, options.startup_timeout)
         procs['optimiser'] = start_node('optimiser', [str(executable('optimiser_node')),
                                                       *ros_args([files['optimiser']], {
             'run_name': run_name, 'bags_dir': str(bags_dir), 'gear_config': str(gear),
             'evaluate_services': services})], env, log_dir)
-        client = _GoalClient(domain_id)
+        for service in services:  # every simulator serves before the first batch is split
+            client.wait_for_service(service, procs, options.startup_timeout)
         client.wait_until_ready(procs, options.startup_timeout)
         goal = client.send_goal(str(options.scm_config or ''),
                                 yaml.safe_dump(options.scm) if options.scm else '',
@@ -245,6 +251,23 @@ class _GoalClient:
                 what = ', '.join(missing) or 'the optimise action'
                 raise LgError(f'pipeline not ready after {timeout:.0f} s: waiting for {what}')
             time.sleep(0.1)
+
+    def wait_for_service(self, service: str, procs: dict, timeout: float) -> None:
+        """Until `service` answers a ping (an empty batch): the model is compiled by then."""
+        from lg_interfaces.srv import EvaluateDesigns
+        client = self.node.create_client(EvaluateDesigns, service)
+        deadline = time.monotonic() + timeout
+        ping = None
+        try:
+            while ping is None or not ping.done():
+                _check_alive(procs)
+                if time.monotonic() > deadline:
+                    raise LgError(f'{service} not answering after {timeout:.0f} s')
+                if ping is None and client.service_is_ready():
+                    ping = client.call_async(EvaluateDesigns.Request())
+                time.sleep(0.1)
+        finally:
+            self.node.destroy_client(client)
 
     def send_goal(self, config_path: str, config_yaml: str, procs: dict, progress: bool):
         from lg_interfaces.action import Optimise
