@@ -18,9 +18,11 @@ REPO = Path(__file__).resolve().parents[2]
 VENV = REPO / '.venv'
 
 
-def private_domain_id() -> int:
-    """A ROS_DOMAIN_ID for this test run, away from 0 and from other runs' picks."""
-    return 40 + (os.getpid() * 7919) % 60
+def private_domain_id(offset: int = 0) -> int:
+    """A ROS_DOMAIN_ID for this test run, away from 0 and from other runs' picks; tests
+    that kill processes take their own offset, so no ghost of a killed node (still in
+    the graph until DDS times it out) reaches the next test."""
+    return 40 + (os.getpid() * 7919 + offset) % 60
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
@@ -69,10 +71,12 @@ class NodeProcess:
 
 
 @contextmanager
-def rclpy_context(domain_id: int):
-    """rclpy's default context on the test's private domain, with an executor spinning in a
-    thread (nodes built without a context argument, like the lg_ros nodes, land on it).
-    Re-entrant: inside an open one, the same context and executor are handed out again."""
+def rclpy_context(domain_id: int, default: bool = False):
+    """An rclpy context on the test's private domain, with an executor spinning in a thread.
+
+    default=True uses rclpy's default context, where nodes built without a context argument
+    (the lg_ros nodes, in-process) land. Re-entrant: inside an open one, the same context
+    and executor are handed out again."""
     import threading
 
     import rclpy
@@ -84,7 +88,7 @@ def rclpy_context(domain_id: int):
     saved = {k: os.environ.get(k) for k in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE')}
     os.environ.update(ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     os.environ.setdefault('AMENT_PREFIX_PATH', str(VENV))
-    context = rclpy.get_default_context()
+    context = rclpy.get_default_context() if default else rclpy.Context()
     rclpy.init(context=context)
     executor = MultiThreadedExecutor(num_threads=4, context=context)
     thread = threading.Thread(target=executor.spin, daemon=True)
