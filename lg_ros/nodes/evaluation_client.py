@@ -141,7 +141,8 @@ class ServiceEvaluator:
             if self._cancelled():
                 raise EvaluationCancelled('cancelled while waiting for simulators')
             now = time.monotonic()
-            if now - last_log >= self.log_period:
+            # A second's grace: a service just discovered by another node may take as long.
+            if now - started > 1.0 and now - last_log >= self.log_period:
                 if math.isinf(last_log):
                     self._on_status('waiting for simulators')
                 self._log.warning(f'waiting for simulators ({now - started:.0f} s): '
@@ -160,7 +161,7 @@ class ServiceEvaluator:
         shares = proportional_split(len(pending), [s.designs_per_s for s in live])
         start = 0
         for sim, share in zip(live, shares):
-            queued, first = 0, len(calls)
+            first = len(calls)   # this simulator's requests queue behind each other
             for lo in range(start, start + share, self.request_size):
                 rows = pending[lo:min(lo + self.request_size, start + share)]
                 request = self._srv.Request(
@@ -169,9 +170,8 @@ class ServiceEvaluator:
                     drop_ids=ids[rows].tolist() if ids.size else [])
                 future = sim.client.call_async(request)
                 future.add_done_callback(self._notify)
-                queued += len(rows)
                 self._deadlines[future] = time.monotonic() + request_deadline(
-                    queued, len(calls) - first + 1, sim.designs_per_s, self.timeout)
+                    len(calls) - first + 1, self.timeout)
                 calls.append((sim, rows, future, time.monotonic()))
             start += share
         return calls

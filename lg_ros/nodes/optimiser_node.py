@@ -186,6 +186,7 @@ class OptimiserNode(Node):
         config = load_scm_config(path, config_yaml or None)
         gear_file = self.settings['gear_config'] or config.gear_config or None
         gear = load_gear_params(gear_file)
+        self._last_progress = ScmProgress(levels=config.levels + 1)
         self._publish_progress('running', feedback)
         problem = GearProblem(gear, config.model, config.tire_model,
                               gas_volume=config.gas_volume, evaluate_batch=self.evaluator)
