@@ -10,7 +10,10 @@ Choices (documented in the README, "Optimising offline"):
   stays inside the starting cell the cell maps to itself whatever Armijo says, so that is
   the floor, and it costs no evaluation.
 - Difference probes sit at fd_step cell widths from the centre. With fd_step = 1 they are
-  the neighbouring cells' centres, which the cache serves for free.
+  the neighbouring cells' centres, which the cache serves for free. On a refined level
+  a neighbour that is not itself being mapped is skipped when the opposite one is: the
+  difference is then one-sided, so an isolated block of children costs no probes
+  around it (about 2.7 drops per child for a 3^4 block otherwise).
 - A cell on the box boundary represents the face: direction components that point out
   of the box are removed (the direction is recomputed with those coordinates held), the
   projected steepest descent on the face. Without it no Pareto set on a bound could be
@@ -56,8 +59,12 @@ def _to_design(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarra
 
 
 def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
-              upper: np.ndarray, settings: MapSettings) -> CellMap:
-    """C(z) for each cell in `cells` (linear indices on `grid`); `evaluate` is batched."""
+              upper: np.ndarray, settings: MapSettings,
+              members: np.ndarray | None = None) -> CellMap:
+    """C(z) for each cell in `cells` (linear indices on `grid`); `evaluate` is batched.
+
+    `members` (sorted) are all the cells mapped at this level; see the module notes.
+    """
     cells = np.asarray(cells, dtype=np.int64)
     B, N = cells.size, grid.dim
     z = grid.coords(cells)
@@ -65,7 +72,7 @@ def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
     F0, ok0 = evaluate(_to_design(x0, lower, upper))
     m = F0.shape[1]
 
-    J, ok_j = _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings)
+    J, ok_j = _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings, members)
     v = _projected_direction(grid, z, J, ok_j)
     v_norm = np.linalg.norm(v, axis=1)
     grad_scale = np.maximum(np.abs(J).max(axis=(1, 2), initial=0.0), 1.0)
@@ -103,7 +110,7 @@ def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
                    spread=0.5 * np.abs(J) @ grid.h)
 
 
-def _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings):
+def _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings, members):
     """Finite-difference Jacobian (B, m, N) in normalised coordinates, and where it exists."""
     B, N = z.shape
     m = F0.shape[1]
@@ -116,8 +123,18 @@ def _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings):
     axis = np.arange(N)
     plus_in = plus[:, axis, axis] <= 1.0
     minus_in = minus[:, axis, axis] >= 0.0
+    want_plus = plus_in
     want_minus = minus_in & ((settings.fd_scheme == 'central') | ~plus_in)
-    ask_plus = plus_in & ok0[:, None]
+    if members is not None and s == 1.0:
+        # probes are neighbours' centres: use only those mapped at this level anyway, one-
+        # sided where just one is, so a refined block does not pay for probes around it
+        step_int = np.eye(N, dtype=np.int64)[None]
+        plus_member = np.isin(grid.index(z[:, None, :] + step_int), members)
+        minus_member = np.isin(grid.index(z[:, None, :] - step_int), members)
+        some = plus_member | minus_member
+        want_plus = np.where(some, plus_member, want_plus)
+        want_minus = np.where(some, minus_member, want_minus)
+    ask_plus = want_plus & ok0[:, None]
     ask_minus = want_minus & ok0[:, None]
     points = np.concatenate([plus[ask_plus], minus[ask_minus]])
     Fp = np.full((B, N, m), np.nan)

@@ -35,7 +35,8 @@ PRUNE_RULES = ('none', 'cell', 'centre')
 
 @dataclass(frozen=True)
 class ScmProgress:
-    """What the `progress` callback receives, after every batch of cells."""
+    """What the `progress` callback receives: at the start of each level and after every
+    batch of cells, and once more when the level is classified."""
 
     level: int            # 0 = coarse grid
     n_levels: int         # passes in the run, levels + 1
@@ -232,11 +233,12 @@ def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
     known = np.sort(cells)
     todo = known
     done = 0
+    report(0, todo.size)                       # the level starts
     for expansion in range(max_expansions + 1):
         total = done + todo.size
         for start in range(0, todo.size, batch_size):
             part = map_cells(grid, todo[start:start + batch_size], evaluate, lower, upper,
-                             settings)
+                             settings, members=known)
             parts.append(part)
             done += part.cells.size
             report(done, total)

@@ -89,7 +89,9 @@ def test_batch_size_does_not_change_the_answer():
 def test_progress_reports_every_batch():
     seen = []
     optimise(TwoPoints(), 10, levels=1, batch_size=16, progress=seen.append)
-    assert seen[0].level == 0 and seen[0].cells_done == 16 and seen[0].n_levels == 2
+    assert seen[0].level == 0 and seen[0].cells_done == 0 and seen[0].cells_total == 100
+    assert seen[1].cells_done == 16 and seen[0].n_levels == 2
+    assert [s.cells_done for s in seen if s.level == 1][0] == 0
     assert [s.cells_done for s in seen if s.level == 0][-1] == 100
     assert seen[-1].level == 1 and seen[-1].cells_done == seen[-1].cells_total
     evals = [s.evaluations for s in seen]
