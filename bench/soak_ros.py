@@ -95,7 +95,17 @@ def main() -> int:
             if not ready.wait_for_service(timeout_sec=120):
                 print(sim.log_tail(), file=sys.stderr)
                 return 1
-            time.sleep(1.0)                      # past the warm-up, before measuring memory
+            # The service is listed while the node still compiles its model: the first
+            # answer (an empty request) marks the end of the warm-up; memory is taken after.
+            from rclpy.executors import SingleThreadedExecutor
+            warm = SingleThreadedExecutor(context=context)
+            warm.add_node(probe)
+            first = ready.call_async(EvaluateDesigns.Request(designs=[], n_designs=0))
+            warm.spin_until_future_complete(first, timeout_sec=600)
+            warm.shutdown()
+            if not first.done():
+                print('simulator never answered\n' + sim.log_tail(), file=sys.stderr)
+                return 1
             rss_start = vm_rss_mib(sim.pid)
             stats = {'latency': [], 'failed': []}
             lock = threading.Lock()
