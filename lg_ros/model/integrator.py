@@ -35,7 +35,8 @@ OK, BOTTOMED, NONFINITE, NEWTON_FAILED, DIVERGED = 0, 1, 2, 3, 4   # drop status
 # metrics vector
 M_F1, M_EFFICIENCY, M_F3, M_SETTLING, M_PEAK_TIRE, M_PEAK_STRUT, M_MAX_STROKE = 0, 1, 2, 3, 4, 5, 6
 M_PEAK_ACC, M_FINAL_U0, M_LAW_SWITCHES, M_EVENTS, M_NEWTON_MAX, M_FAIL_TIME = 7, 8, 9, 10, 11, 12
-N_METRICS = 13
+M_NEWTON_TOTAL, M_STEPS = 13, 14
+N_METRICS = 15
 
 # recorded columns (then u, v, a with n columns each)
 R_T, R_FS, R_FA, R_FL, R_FF, R_FT, R_S, R_SD, R_D, R_DD, R_MODE, R_LAW = range(12)
@@ -59,14 +60,15 @@ _N_ACC = 10
 
 @njit(cache=True)
 def step_matrices(mass, damping, stiffness, gravity, coupling, h):
-    """Stage operators of a step h, packed in one array ops (2, n + 2, 2n + 3).
+    """Stage operators of a step h, packed transposed in one array ops (2, 2n + 5, n).
 
-    Stage 0 (trapezoidal over h/2, S0 = M + h/4 C + h^2/16 K): [S0^-1 C, S0^-1 K, S0^-1 F_g,
-    S0^-1 B] in rows :n and Q0 = B^T S0^-1 B in rows n:, columns :2. Stage 1 (BDF over
-    (0, h/2, h), c = 3/h, S1 = c^2 M + c C + K): [S1^-1 M, S1^-1 C, S1^-1 F_g, S1^-1 B], Q1.
+    Stage 0, trapezoidal over h/2 with S0 = M + h/4 C + h^2/16 K: rows [:n] = (S0^-1 C)^T,
+    [n:2n] = (S0^-1 K)^T, [2n] = S0^-1 F_g, [2n+1:2n+3] = (S0^-1 B)^T, [2n+3:2n+5, :2] =
+    Q0 = B^T S0^-1 B. Stage 1, BDF over (0, h/2, h) with c = 3/h, S1 = c^2 M + c C + K: the
+    same with S1^-1 M and S1^-1 C. Transposed, so the matrix-vector products run along rows.
     """
     n = mass.shape[0]
-    ops = np.zeros((2, n + 2, 2 * n + 3))
+    ops = np.zeros((2, 2 * n + 5, n))
     h1 = 0.5 * h
     c3 = 3.0 / h
     for stage in range(2):
@@ -77,41 +79,43 @@ def step_matrices(mass, damping, stiffness, gravity, coupling, h):
             inv = np.linalg.inv(c3 * c3 * mass + c3 * damping + stiffness)
             first, second = inv @ mass, inv @ damping
         pm = inv @ coupling
-        ops[stage, :n, :n] = first
-        ops[stage, :n, n:2 * n] = second
-        ops[stage, :n, 2 * n] = inv @ gravity
-        ops[stage, :n, 2 * n + 1:] = pm
-        ops[stage, n:, :2] = coupling.T @ pm
+        ops[stage, :n, :] = first.T
+        ops[stage, n:2 * n, :] = second.T
+        ops[stage, 2 * n, :] = inv @ gravity
+        ops[stage, 2 * n + 1:2 * n + 3, :] = pm.T
+        ops[stage, 2 * n + 3:, :2] = coupling.T @ pm
     return ops
 
 
 @njit(cache=True)
-def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact, law, ch, p):
-    w0 = q[0, 0] * g0 + q[0, 1] * g1
-    w1 = q[1, 0] * g0 + q[1, 1] * g1
+def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contact, law, ch, p):
+    w0 = q00 * g0 + q01 * g1
+    w1 = q10 * g0 + q11 * g1
     fs, fs_s, fs_sd = strut_law(zl0 - b * w0, zdl0 - c * w0, rs, p)
     ft, ft_d, ft_dd = tire_law(zl1 - b * w1, zdl1 - c * w1, contact, law, ch, p)
     return g0 - fs, g1 - ft, fs_s * b + fs_sd * c, ft_d * b + ft_dd * c
 
 
 @njit(cache=True)
-def _solve(zl0, zl1, zdl0, zdl1, b, c, q, g0, g1, rs, contact, law, ch, p, scale):
+def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, law, ch, p,
+           scale):
     """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g.
 
     Returns (iterations, Fs, Ft); iterations = -1 when it failed.
     """
     tol = NEWTON_RTOL * scale
-    r0, r1, al0, al1 = _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact, law, ch, p)
+    r0, r1, al0, al1 = _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs,
+                                 contact, law, ch, p)
     norm = max(abs(r0), abs(r1))
     iterations = 0
     while norm > tol:
         if iterations >= NEWTON_MAX_ITER:
             return -1, g0, g1
         iterations += 1
-        j00 = 1.0 + al0 * q[0, 0]
-        j01 = al0 * q[0, 1]
-        j10 = al1 * q[1, 0]
-        j11 = 1.0 + al1 * q[1, 1]
+        j00 = 1.0 + al0 * q00
+        j01 = al0 * q01
+        j10 = al1 * q10
+        j11 = 1.0 + al1 * q11
         det = j00 * j11 - j01 * j10
         dg0 = (j11 * r0 - j01 * r1) / det
         dg1 = (j00 * r1 - j10 * r0) / det
@@ -123,8 +127,8 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q, g0, g1, rs, contact, law, ch, p, scale
         for _ in range(30):   # backtrack on the residual: the laws have kinks
             t0 = g0 - lam * dg0
             t1 = g1 - lam * dg1
-            tr0, tr1, tal0, tal1 = _residual(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q, rs, contact,
-                                             law, ch, p)
+            tr0, tr1, tal0, tal1 = _residual(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10,
+                                             q11, rs, contact, law, ch, p)
             tnorm = max(abs(tr0), abs(tr1))
             if tnorm < norm or tnorm <= tol:
                 break
@@ -137,7 +141,7 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q, g0, g1, rs, contact, law, ch, p, scale
     return iterations, g0, g1
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={'reassoc', 'contract'})
 def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact, law, ch, p,
             scale, um, vm, am, u1, v1, a1, gout):
     """One composite step of length h from (u, v, a) with forces g (dg_prev: their change
@@ -147,8 +151,6 @@ def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact,
     Returns the Newton iterations of both stages, or -1 if either failed.
     """
     n = u.shape[0]
-    q1 = mats[0, n:, :2]
-    q2 = mats[1, n:, :2]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
@@ -156,24 +158,29 @@ def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact,
     for i in range(n):
         um[i] = u[i] + h1 * v[i] + b * a[i]
         vm[i] = v[i] + c * a[i]
+    for i in range(n):
+        am[i] = mats[0, 2 * n, i]
+    for j in range(n):
+        vj = vm[j]
+        uj = um[j]
+        for i in range(n):
+            am[i] -= mats[0, j, i] * vj + mats[0, n + j, i] * uj
     zl0 = zl1 = zdl0 = zdl1 = 0.0
     for i in range(n):
-        acc = mats[0, i, 2 * n]
-        for j in range(n):
-            acc -= mats[0, i, j] * vm[j] + mats[0, i, n + j] * um[j]
-        am[i] = acc
-        x = um[i] + b * acc
-        xd = vm[i] + c * acc
+        x = um[i] + b * am[i]
+        xd = vm[i] + c * am[i]
         zl0 += coupling[i, 0] * x
         zl1 += coupling[i, 1] * x
         zdl0 += coupling[i, 0] * xd
         zdl1 += coupling[i, 1] * xd
-    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, q1, g0 + 0.5 * dg_prev0,
-                           g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
+    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, mats[0, 2 * n + 3, 0],
+                           mats[0, 2 * n + 3, 1], mats[0, 2 * n + 4, 0], mats[0, 2 * n + 4, 1],
+                           g0 + 0.5 * dg_prev0, g1 + 0.5 * dg_prev1, rs, contact, law, ch, p,
+                           scale)
     if it1 < 0:
         return -1
     for i in range(n):
-        acc = am[i] - mats[0, i, 2 * n + 1] * gm0 - mats[0, i, 2 * n + 2] * gm1
+        acc = am[i] - mats[0, 2 * n + 1, i] * gm0 - mats[0, 2 * n + 2, i] * gm1
         am[i] = acc
         um[i] += b * acc
         vm[i] += c * acc
@@ -184,23 +191,27 @@ def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact,
     for i in range(n):
         v1[i] = c1 * u[i] + c2 * um[i]     # pv
         a1[i] = c1 * v[i] + c2 * vm[i]     # pa
+        u1[i] = mats[1, 2 * n, i]
+    for j in range(n):
+        wj = a1[j] + c3 * v1[j]
+        pj = v1[j]
+        for i in range(n):
+            u1[i] -= mats[1, j, i] * wj + mats[1, n + j, i] * pj
     zl0 = zl1 = zdl0 = zdl1 = 0.0
     for i in range(n):
-        x = mats[1, i, 2 * n]
-        for j in range(n):
-            x -= mats[1, i, j] * (a1[j] + c3 * v1[j]) + mats[1, i, n + j] * v1[j]
-        u1[i] = x
+        x = u1[i]
         xd = v1[i] + c3 * x
         zl0 += coupling[i, 0] * x
         zl1 += coupling[i, 1] * x
         zdl0 += coupling[i, 0] * xd
         zdl1 += coupling[i, 1] * xd
-    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, q2, 2.0 * gm0 - g0, 2.0 * gm1 - g1,
-                           rs, contact, law, ch, p, scale)
+    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, mats[1, 2 * n + 3, 0],
+                           mats[1, 2 * n + 3, 1], mats[1, 2 * n + 4, 0], mats[1, 2 * n + 4, 1],
+                           2.0 * gm0 - g0, 2.0 * gm1 - g1, rs, contact, law, ch, p, scale)
     if it2 < 0:
         return -1
     for i in range(n):
-        x = u1[i] - mats[1, i, 2 * n + 1] * ge0 - mats[1, i, 2 * n + 2] * ge1
+        x = u1[i] - mats[1, 2 * n + 1, i] * ge0 - mats[1, 2 * n + 2, i] * ge1
         u1[i] = x
         v1[i] += c3 * x
         a1[i] += c3 * v1[i]
@@ -212,11 +223,28 @@ def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact,
 
 
 @njit(cache=True)
-def _fraction(x0, x1, level):
-    """Where in [0, 1] the linear interpolant from x0 to x1 crosses level."""
-    if x1 == x0:
-        return 1.0
-    return min(max((level - x0) / (x1 - x0), 0.0), 1.0)
+def _crossing(x0, xd0, x1, xd1, h, level):
+    """Where in [0, 1] the cubic Hermite interpolant of x over a step crosses level.
+
+    The first guess for the regula falsi that locates a switch; Newton on the cubic from the
+    linear crossing, kept inside [0, 1].
+    """
+    f0 = x0 - level
+    f1 = x1 - level
+    th = min(max(f0 / (f0 - f1), 0.0), 1.0) if f1 != f0 else 1.0
+    m0 = h * xd0
+    m1 = h * xd1
+    for _ in range(4):
+        t2 = th * th
+        t3 = t2 * th
+        f = ((2 * t3 - 3 * t2 + 1) * f0 + (t3 - 2 * t2 + th) * m0 + (-2 * t3 + 3 * t2) * f1
+             + (t3 - t2) * m1)
+        df = ((6 * t2 - 6 * th) * f0 + (3 * t2 - 4 * th + 1) * m0 + (-6 * t2 + 6 * th) * f1
+              + (3 * t2 - 2 * th) * m1)
+        if df == 0.0:
+            break
+        th = min(max(th - f / df, 0.0), 1.0)
+    return th
 
 
 @njit(cache=True)
@@ -401,6 +429,8 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
     law_switches = 0
     events = 0
     newton_max = 0
+    newton_total = 0
+    steps_total = 0
     status = OK
     u0_hist[0] = u[0]
     if rec_every > 0:
@@ -423,12 +453,18 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
             t_now = k * dt - remaining
             if t_now < fine_until - 1e-12 * dt:
                 h = min(remaining, fine_h)
-                mats = fine if h == fine_h else step_matrices(mass, damping, stiffness,
-                                                              gravity, coupling, h)
+                if abs(h - fine_h) <= 1e-9 * fine_h:     # round-off of the step count
+                    h = fine_h
+                    mats = fine
+                else:
+                    mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
             else:
                 h = remaining
-                mats = base if h == dt else step_matrices(mass, damping, stiffness, gravity,
-                                                          coupling, h)
+                if abs(h - dt) <= 1e-9 * dt:
+                    h = dt
+                    mats = base
+                else:
+                    mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
             dfs = fs_rate * h
             dft = ft_rate * h
             it = advance(u, v, a, fs, ft, dfs, dft, h, mats, coupling, rs, contact, law, ch, p, scale,
@@ -438,6 +474,8 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
                 break
             s_new = _z(coupling, u1, 0)
             d_new = _z(coupling, u1, 1)
+            sd_new = _z(coupling, v1, 0)
+            dd_new = _z(coupling, v1, 1)
 
             # The earliest non-smooth point in this step: a level of s (col 0) or d (col 1).
             theta = 2.0
@@ -446,26 +484,26 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
             col = 0
             level = 0.0
             if rs == STRUT_EXTENSION_STOP and s_new > 0.0:
-                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_FREE
+                theta, event, target = _crossing(s, sd, s_new, sd_new, h, 0.0), _EV_STRUT, STRUT_FREE
             elif rs == STRUT_FREE and s_new <= 0.0:
-                theta, event, target = _fraction(s, s_new, 0.0), _EV_STRUT, STRUT_EXTENSION_STOP
+                theta, event, target = _crossing(s, sd, s_new, sd_new, h, 0.0), _EV_STRUT, STRUT_EXTENSION_STOP
             elif rs == STRUT_FREE and s_new > smax:
-                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_BOTTOM_STOP
+                theta, event, target = _crossing(s, sd, s_new, sd_new, h, smax), _EV_STRUT, STRUT_BOTTOM_STOP
                 level = smax
             elif rs == STRUT_BOTTOM_STOP and s_new <= smax:
-                theta, event, target = _fraction(s, s_new, smax), _EV_STRUT, STRUT_FREE
+                theta, event, target = _crossing(s, sd, s_new, sd_new, h, smax), _EV_STRUT, STRUT_FREE
                 level = smax
             if contact and d_new <= 0.0:
-                th = _fraction(d, d_new, 0.0)
+                th = _crossing(d, dd, d_new, dd_new, h, 0.0)
                 if th < theta:
                     theta, event, col, level = th, _EV_SEPARATION, 1, 0.0
             elif not contact and d_new > 0.0:
-                th = _fraction(d, d_new, 0.0)
+                th = _crossing(d, dd, d_new, dd_new, h, 0.0)
                 if th < theta:
                     theta, event, col, level = th, _EV_TOUCHDOWN, 1, 0.0
             if (tire_model == TIRE_HYBRID and ep[0] > 0.0 and ep[1] == 1.0
                     and d_new >= ep[3] + hyst):
-                th = _fraction(d, d_new, ep[3] + hyst)
+                th = _crossing(d, dd, d_new, dd_new, h, ep[3] + hyst)
                 if th < theta:
                     theta, event, col, level = th, _EV_EPISODE_END, 1, ep[3] + hyst
 
@@ -510,6 +548,8 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
             else:
                 remaining -= h
             newton_max = max(newton_max, it)
+            newton_total += it
+            steps_total += 1
 
             if h > 0.0:
                 # Accept the (sub)step. Objectives use its end point only: the trapezoidal
@@ -585,6 +625,8 @@ def drop_one(mass, damping, stiffness, gravity, coupling, minv, st_u, st_a, st_m
     metrics[M_LAW_SWITCHES] = law_switches
     metrics[M_EVENTS] = events
     metrics[M_NEWTON_MAX] = newton_max
+    metrics[M_NEWTON_TOTAL] = newton_total
+    metrics[M_STEPS] = steps_total
     metrics[M_PEAK_TIRE] = acc[_A_PEAK_FT]
     metrics[M_PEAK_STRUT] = acc[_A_PEAK_FS]
     metrics[M_MAX_STROKE] = acc[_A_MAX_STROKE]
