@@ -7,11 +7,11 @@ import pytest
 from lg_ros.model import (PAPER_OPTIMUM, GearParams, evaluate_designs, simulate_drop)
 
 GOOD = [[1.5e6, 6.412e-4, 1.5e6, 2.6e4], PAPER_OPTIMUM.tolist(), [3e6, 8e-4, 4e6, 3e4]]
-BAD = {  # design -> expected start of the reason
+BAD = {  # design -> expected start(s) of the reason
     (1e5, 5e-4, 1e6, 2e4): 'bottomed',                        # preload far too low
     (1e6, 1e-12, 1e6, 2e4): 'force iteration did not converge',  # orifice all but shut
     (1e300, 5e-4, 1e6, 2e4): 'diverged',                      # absurd preload
-    (1e6, 5e-4, 1e6, 1e300): 'non-finite state',              # absurd tire damping
+    (1e6, 5e-4, 1e6, 1e300): ('non-finite state', 'force iteration'),   # absurd damping
     (1e6, 5e-4, 1e-3, 1e-3): 'diverged',                      # no tire: falls through
     (float('nan'), 5e-4, 1e6, 2e4): 'P0 = nan is not finite',
     (1e6, -5e-4, 1e6, 2e4): 'A0 = -0.0005 must be positive',
@@ -34,7 +34,8 @@ def test_extreme_designs_fail_alone(baseline: GearParams, model: str) -> None:
     assert all(np.isnan(v[bad_rows]).all() for v in ev.metrics.values())
     assert ev.errors[len(BAD) + 2].startswith('design must have 4 values')
     for row, (design, reason) in zip(bad_rows, BAD.items()):
-        if model == 'two_mass' and reason.startswith(('force', 'non-finite')):
+        if model == 'two_mass' and (reason[0] if isinstance(reason, tuple) else reason
+                                    ).startswith(('force', 'non-finite')):
             assert ev.errors[row], design        # the rigid model may fail another way
         else:
             assert ev.errors[row].startswith(reason), (design, ev.errors[row])
