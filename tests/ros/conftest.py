@@ -2,9 +2,10 @@
 
 Every pytest run gets its own ROS_DOMAIN_ID (from its pid) with discovery limited to
 localhost, set here before any rclpy init and inherited by every node process started.
-Node processes run from the source tree (`python -m lg_ros.nodes.<node>`), except where a
-test is about the installed executables (`installed` runs `make install` once per session;
-`make test` has just done it anyway). `pipeline_run` is the end-to-end run whose bag other
+Node processes run from the source tree (`python -m lg_ros.nodes.<node>`); the pipeline
+run starts the installed executables (`installed` runs `make install` once per session;
+`make test` has just done it anyway) with the source tree first on PYTHONPATH, and
+tests/ros/test_ros2run.py runs the installed copy alone. `pipeline_run` is the end-to-end run whose bag other
 tests (tests/ros/test_report*.py) reuse.
 """
 from __future__ import annotations
@@ -134,4 +135,14 @@ def pipeline_run(installed, tmp_path_factory):
     options = PipelineOptions.from_config(
         REPO / 'config' / 'pipeline.yaml', run_name='e2e', bags_dir=bags,
         scm_config=REPO / 'tests' / 'ros' / 'scm_quick.yaml', progress=False)
-    return run_pipeline(options)
+    # The installed executables, importing lg_ros from the source tree: the code under
+    # test, the same as this process compares the bag with (and one numba cache for both).
+    saved = os.environ.get('PYTHONPATH')
+    os.environ['PYTHONPATH'] = node_env()['PYTHONPATH']
+    try:
+        return run_pipeline(options)
+    finally:
+        if saved is None:
+            os.environ.pop('PYTHONPATH')
+        else:
+            os.environ['PYTHONPATH'] = saved
