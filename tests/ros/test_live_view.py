@@ -2,7 +2,8 @@
 
 The client (websockets, Foxglove's v1 protocol) receives the channel advertisements with
 their ros2msg schemas, subscribes to the ground force, and gets every sample of a
-published run_drop, decoded from the advertised schema to the values lg_ros.model gives.
+published run_drop exactly once, decoded from the advertised schema to the values
+lg_ros.model gives.
 """
 from __future__ import annotations
 
@@ -53,6 +54,14 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
     client = ros.client(RunDrop, RUN_DROP, timeout=300)   # the server is up before the service
     expected = simulate_drop(load_gear_params())
 
+    store = get_typestore(Stores.ROS2_KILTED)
+
+    async def call(request):
+        future = client.call_async(request)
+        while not future.done():
+            await asyncio.sleep(0.02)
+        return future.result()
+
     async def session():
         async with websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=OFFERED,
                                       max_size=None) as ws:
@@ -62,19 +71,34 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
                 if msg['op'] == 'advertise':
                     channels.update({c['topic']: c for c in msg['channels']})
             tire = channels['/landing_gear/tire_force']
+            store.register(get_types_from_msg(tire['schema'].split('=' * 80)[0],
+                                              tire['schemaName']))
+            frames: list[bytes] = []
+
+            async def receive():   # read all the time, so the server never queues for us
+                async for frame in ws:
+                    if isinstance(frame, bytes) and frame[0] == 0x01:
+                        frames.append(frame)
+
+            receiver = asyncio.create_task(receive())
             await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                 {'id': 7, 'channelId': tire['id']}]}))
-            await asyncio.sleep(0.5)           # let the subscription reach the server
-            future = client.call_async(RunDrop.Request(design=[], publish=True))
-            frames = []
+            # The protocol does not acknowledge a subscription: a first drop whose samples
+            # arrive proves it is in place, so the second drop is seen from its first sample.
+            for _ in range(5):
+                await call(RunDrop.Request(design=[], publish=True))
+                await asyncio.sleep(1.0)
+                if frames:
+                    break
+            response = await call(RunDrop.Request(design=[], publish=True))
+            drop_id, seen = response.result.drop_id, []
             deadline = time.monotonic() + 300
-            while len(frames) < len(expected.t) and time.monotonic() < deadline:
-                frame = await asyncio.wait_for(ws.recv(), 120)
-                if isinstance(frame, bytes) and frame[0] == 0x01:
-                    frames.append(frame)
-            while not future.done():
-                await asyncio.sleep(0.05)
-            return channels, frames, future.result()
+            while len(seen) < len(expected.t) and time.monotonic() < deadline:
+                await asyncio.sleep(0.2)
+                seen = [f for f in list(frames)
+                        if store.deserialize_cdr(f[13:], tire['schemaName']).drop_id == drop_id]
+            receiver.cancel()
+            return channels, seen, response
 
     channels, frames, response = asyncio.run(session())
     assert response.result.ok
@@ -83,12 +107,9 @@ def test_live_view_advertises_and_streams_a_drop(live_simulator, ros):
         assert channels[topic]['schemaEncoding'] == 'ros2msg'
         assert channels[topic]['schemaName'].startswith('lg_interfaces/msg/')
     tire = channels['/landing_gear/tire_force']
-    store = get_typestore(Stores.ROS2_KILTED)
-    store.register(get_types_from_msg(tire['schema'].split('=' * 80)[0], tire['schemaName']))
     assert {struct.unpack_from('<I', f, 1)[0] for f in frames} == {7}
     decoded = [store.deserialize_cdr(f[13:], tire['schemaName']) for f in frames]
     assert len(decoded) == len(expected.t), proc.output()[-2000:]
-    assert {m.drop_id for m in decoded} == {response.result.drop_id}
     np.testing.assert_array_equal([m.force for m in decoded], expected.tire_force)
     # Log times are the header stamps: the run's simulated timeline, 1 ms apart.
     log_times = np.array([struct.unpack_from('<Q', f, 5)[0] for f in frames])
