@@ -197,15 +197,17 @@ class SimulatorNode(Node):
                     metrics[name][valid] = evaluation.metrics[name]
                 for i, err in zip(valid, evaluation.errors):
                     errors[i] = err
-        ids = self._take_ids(rows, request.drop_ids if not error else [])
-        self.results.reserve(rows)
-        for i in range(rows):
+        # A malformed request simulated nothing: its rows are answered, not published.
+        published = 0 if error else rows
+        ids = self._take_ids(published, request.drop_ids)
+        self.results.reserve(published)
+        for i in range(published):
             self._publish_result(drop_result_msg(
                 drop_id=ids[i], stamp_ns=self.timeline.end_ns(ids[i]), model=model,
                 tire_model=tire, design=designs[i], objectives=objectives[i],
                 metrics={name: metrics[name][i] for name in METRIC_NAMES}, ok=ok[i],
                 bottomed=bottomed[i], error=errors[i]))
-        if rows:
+        if published:
             self._tick(self.timeline.end_ns(max(ids)))
         response.objectives = objectives.ravel()
         response.ok = ok.tolist()
