@@ -1,7 +1,9 @@
 """The compiled drop integrator shared by `simulate_drop` and `evaluate_designs`.
 
 Scheme: Bathe's composite step (a trapezoidal half step, then a 3-point backward difference
-over the whole step), second order and L-stable, with a constant step. Why not plain
+over the whole step), second order and L-stable. Steps are dt on a fixed grid (outputs and
+t_b live on it), cut into dt/fine_sub for fine_window after touchdown and after every
+switch, where a force jump sets the rods ringing at kHz. Why not plain
 trapezoidal: in the flexible model the strut's oil damper and the stops' damper act between
 rod-end nodes of a few kilograms, which makes relaxation modes of 1e5 1/s; the trapezoidal
 rule keeps them ringing step to step (the strut force then alternates by tens of kN), while
