@@ -48,6 +48,7 @@ install: interfaces
 RUN_NAME := $(or $(RUN_NAME),run-$(shell date +%Y%m%d-%H%M%S))
 
 run: install
+	$(BIN)/lg drop --plot bags/$(RUN_NAME)-baseline_drop.png --csv bags/$(RUN_NAME)-baseline_drop.csv
 	$(BIN)/lg pipeline --config config/pipeline.yaml --run-name $(RUN_NAME)
 	$(BIN)/lg report bags/$(RUN_NAME)
 
