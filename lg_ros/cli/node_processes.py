@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import random
 import signal
+import socket
 import subprocess
 import sys
 from collections.abc import Mapping, Sequence
@@ -37,8 +38,28 @@ def executable(name: str) -> Path:
 
 
 def private_domain_id() -> int:
-    """A ROS_DOMAIN_ID unlikely to collide with another run on this machine (1..200)."""
-    return random.SystemRandom().randint(1, 200)
+    """A ROS_DOMAIN_ID (1..200) that no DDS participant on this host is using right now.
+
+    Two graphs on one domain see each other's services and topics: a run would evaluate
+    on, and record, another run's simulators. A Fast DDS participant of domain d binds UDP
+    port 7410 + 250*d + 2*i (i = its participant index), so a domain whose first ports are
+    all free has nobody on it. A random order keeps concurrent pickers apart.
+    """
+    candidates = list(range(1, 201))
+    random.SystemRandom().shuffle(candidates)
+    for domain in candidates:
+        if all(_udp_port_free(7410 + 250 * domain + k) for k in range(0, 16, 2)):
+            return domain
+    raise LgError('every ROS_DOMAIN_ID from 1 to 200 has DDS participants on this host')
+
+
+def _udp_port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind(('0.0.0.0', port))
+        except OSError:
+            return False
+    return True
 
 
 def ros_env(domain_id: int, base: Mapping[str, str] | None = None) -> dict[str, str]:

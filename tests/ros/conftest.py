@@ -1,12 +1,12 @@
 """Fixtures of the ROS tests: a private ROS graph per pytest run, node processes, a client.
 
-Every pytest run gets its own ROS_DOMAIN_ID (from its pid) with discovery limited to
-localhost, set here before any rclpy init and inherited by every node process started.
-Node processes run from the source tree (`python -m lg_ros.nodes.<node>`); the pipeline
-run starts the installed executables (`installed` runs `make install` once per session;
-`make test` has just done it anyway) with the source tree first on PYTHONPATH, and
-tests/ros/test_ros2run.py runs the installed copy alone. `pipeline_run` is the end-to-end run whose bag other
-tests (tests/ros/test_report*.py) reuse.
+Every pytest run gets its own ROS_DOMAIN_ID (one no DDS participant on this host is using)
+with discovery limited to localhost, set here before any rclpy init and inherited by every
+node process started. Node processes run from the source tree (`python -m
+lg_ros.nodes.<node>`); the pipeline run starts the installed executables (`installed` runs
+`make install` once per session; `make test` has just done it anyway) with the source tree
+first on PYTHONPATH, and tests/ros/test_ros2run.py runs the installed copy alone.
+`pipeline_run` is the end-to-end run whose bag other tests (tests/ros/test_report*.py) reuse.
 """
 from __future__ import annotations
 
@@ -19,7 +19,11 @@ from pathlib import Path
 
 import pytest
 
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('LG_TEST_DOMAIN_ID') or str(1 + os.getpid() % 200)
+from lg_ros.cli.node_processes import private_domain_id  # noqa: E402 - light, no rclpy
+
+# A domain no other graph on this host uses (other test runs, pipelines): see
+# private_domain_id. LG_TEST_DOMAIN_ID pins it.
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('LG_TEST_DOMAIN_ID') or str(private_domain_id())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
