@@ -19,6 +19,7 @@ import numpy as np
 
 from lg_ros.errors import LgError
 from lg_ros.model import METRIC_NAMES, Evaluation
+from lg_ros.nodes.qos import service_qos
 from lg_ros.scale.deadlines import request_deadline
 from lg_ros.scale.discovery import discover_evaluate_services
 from lg_ros.scale.probation import Probation
@@ -71,7 +72,8 @@ class ServiceEvaluator:
         self.probation = Probation(EvaluateDesigns, logger=self._log)
         self._deadlines: dict[object, float] = {}   # future -> monotonic time it is lost at
         self.simulators = [Simulator(name, node.create_client(
-            EvaluateDesigns, name, callback_group=callback_group)) for name in services]
+            EvaluateDesigns, name, callback_group=callback_group, qos_profile=service_qos()))
+            for name in services]
         self.request_size = max(1, int(request_size))
         self.timeout = float(timeout)
         self.retries = int(retries)
@@ -130,7 +132,8 @@ class ServiceEvaluator:
             if name not in known:
                 self._log.info(f'found simulator {name}')
                 self.simulators.append(Simulator(name, self._node.create_client(
-                    self._srv, name, callback_group=self._group)))
+                    self._srv, name, callback_group=self._group,
+                    qos_profile=service_qos())))
                 self.shares[name] = 0
         return [s for s in self.simulators
                 if self.probation.usable(s) and s.client.service_is_ready()]

@@ -52,6 +52,15 @@ def recording_qos(offered: list[QoSProfile]) -> QoSProfile:
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def service_qos(depth: int = 1000) -> QoSProfile:
+    """Evaluate/run_drop requests and responses: reliable, and deep enough to queue every
+    request an optimiser has outstanding at one simulator. The ROS default (KEEP_LAST 10)
+    silently drops the oldest requests when more than 10 wait, so they are never answered."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
 def to_rosbags_qos(profile: QoSProfile):
     """rosbags' `Qos` record of an rclpy profile (the enums share their integer values)."""
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
@@ -75,4 +84,4 @@ def to_rosbags_qos(profile: QoSProfile):
 
 
 __all__ = ['SERIES_DEPTH', 'clock_qos', 'latched_qos', 'recording_qos', 'series_qos',
-           'to_rosbags_qos']
+           'service_qos', 'to_rosbags_qos']

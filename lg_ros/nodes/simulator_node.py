@@ -26,7 +26,7 @@ from lg_ros.model import (METRIC_NAMES, MODELS, PARAM_NAMES, STEP, TIRE_MODELS, 
                           validate_designs)
 from lg_ros.nodes.acked import AckedPublisher
 from lg_ros.nodes.conversions import drop_result_msg, series_messages
-from lg_ros.nodes.qos import SERIES_DEPTH, clock_qos, series_qos
+from lg_ros.nodes.qos import SERIES_DEPTH, clock_qos, series_qos, service_qos
 from lg_ros.nodes.runner import run_node
 from lg_ros.nodes.timeline import Timeline, time_msg
 
@@ -86,8 +86,9 @@ class SimulatorNode(Node):
             self.clock_pub = self.create_publisher(Clock, '/clock', clock_qos())
             self.create_subscription(Clock, '/clock', self._on_clock, clock_qos())
         self.live = self._start_live_view(int(value('foxglove_port')), str(value('foxglove_host')))
-        self.create_service(EvaluateDesigns, '~/evaluate', self.evaluate)
-        self.create_service(RunDrop, '~/run_drop', self.run_drop)
+        self.create_service(EvaluateDesigns, '~/evaluate', self.evaluate,
+                            qos_profile=service_qos())
+        self.create_service(RunDrop, '~/run_drop', self.run_drop, qos_profile=service_qos())
         self._warm_up()
         self.get_logger().info(
             f'serving {self.get_fully_qualified_name()}/evaluate and /run_drop '

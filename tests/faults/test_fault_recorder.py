@@ -55,9 +55,9 @@ def test_recorder_killed_mid_drop_then_repaired(tmp_path: Path) -> None:
                             '-p', f'flush_interval:={FLUSH_INTERVAL}'], env,
                            tmp_path / 'recorder.log')
     try:
-        with rclpy_context(domain) as (_, executor):
+        with rclpy_context(domain) as (context, executor):
             import rclpy
-            node = rclpy.create_node('recorder_fault')
+            node = rclpy.create_node('recorder_fault', context=context)
             executor.add_node(node)
             run_drop = node.create_client(RunDrop, '/landing_gear/simulator/run_drop')
             assert run_drop.wait_for_service(timeout_sec=60), sim.output()

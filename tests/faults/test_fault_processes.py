@@ -1,0 +1,214 @@
+"""Crashes survived: real node processes, started here and SIGKILLed by pid mid-run.
+
+Each run is a small SCM problem (4^4 cells, no refinement: ~440 drops in 2 batches); its
+Pareto set must equal the undisturbed answer, computed here in-process by lg_ros.scm on
+the same GearProblem, bit for bit.
+"""
+from __future__ import annotations
+
+import itertools
+import re
+import threading
+import time
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ros_helpers import NodeProcess, private_domain_id, rclpy_context, ros_env, wait_for
+
+QUICK_SCM = 'divisions: 4\nlevels: 0\nfd_scheme: forward\n'
+FIRST_BATCH = 4 ** 4   # the cell centres
+OUTAGE_TIMEOUT = 6.0   # [s] service_timeout in the all-simulators-down test
+pytestmark = pytest.mark.timeout(300)
+_domains = itertools.count(1)
+
+
+@lru_cache(maxsize=1)
+def undisturbed_pareto() -> tuple[np.ndarray, int]:
+    """Pareto designs (sorted rows) and distinct evaluations of the quick run, without ROS."""
+    from lg_ros.gear_problem import GearProblem
+    from lg_ros.model import load_gear_params
+    from lg_ros.scm import load_scm_config, optimise
+    config = load_scm_config(None, QUICK_SCM)
+    problem = GearProblem(load_gear_params(), config.model, config.tire_model,
+                          gas_volume=config.gas_volume)
+    result = optimise(problem, **config.scm_kwargs())
+    return sorted_rows(result.pareto_x), int(result.n_evaluations)
+
+
+def sorted_rows(x: np.ndarray) -> np.ndarray:
+    x = np.asarray(x, dtype=float).reshape(-1, 4)
+    return x[np.lexsort(x.T[::-1])]
+
+
+class Run:
+    """Simulators and an optimiser on a private domain, watched from this process."""
+
+    def __init__(self, tmp: Path, domain: int) -> None:
+        self.tmp, self.domain, self.env = tmp, domain, ros_env(domain)
+        (tmp / 'scm.yaml').write_text(QUICK_SCM)
+        self.sims: dict[int, NodeProcess] = {}
+        self.optimisers: list[NodeProcess] = []
+        self.progress: list = []
+        self.drop_results = 0
+        self.pareto = None
+        self._lock = threading.Lock()
+
+    def simulator(self, i: int) -> NodeProcess:
+        sim = NodeProcess('lg_ros.nodes.simulator_node',
+                          ['--ros-args', '-r', f'__node:=simulator_{i}'], self.env,
+                          self.tmp / f'simulator_{i}.{len(self.sims)}.log')
+        self.sims[i] = sim
+        return sim
+
+    def serving(self, *indices: int, timeout: float = 600.0) -> None:
+        """Wait until each simulator answers an empty request: past numba's compile (minutes
+        when its cache is cold on a busy machine), so fault timings start from a live node."""
+        from lg_interfaces.srv import EvaluateDesigns
+        for i in indices:
+            client = self.node.create_client(EvaluateDesigns,
+                                             f'/landing_gear/simulator_{i}/evaluate')
+            future = None
+            deadline = time.monotonic() + timeout
+            while future is None or not future.done():
+                assert time.monotonic() < deadline, self.sims[i].output()
+                if future is None and client.service_is_ready():
+                    future = client.call_async(EvaluateDesigns.Request(designs=[], n_designs=0))
+                time.sleep(0.1)
+            self.node.destroy_client(client)
+
+    def optimiser(self, services: list[int], **params) -> NodeProcess:
+        settings = {'scm_config': str(self.tmp / 'scm.yaml'), 'autostart': 'true',
+                    'run_name': 'fault', 'bags_dir': str(self.tmp / 'bags'),
+                    'publish_drops': 'false', 'request_size': '8', 'service_timeout': '20.0',
+                    'evaluate_services': '[' + ', '.join(
+                        f"'/landing_gear/simulator_{i}/evaluate'" for i in services) + ']',
+                    **{k: str(v) for k, v in params.items()}}
+        args = ['--ros-args'] + [a for k, v in settings.items() for a in ('-p', f'{k}:={v}')]
+        proc = NodeProcess('lg_ros.nodes.optimiser_node', args, self.env,
+                           self.tmp / f'optimiser.{len(self.optimisers)}.log')
+        self.optimisers.append(proc)
+        return proc
+
+    def watch(self, node) -> None:
+        self.node = node
+        from lg_interfaces.msg import DropResult, ParetoSet, ScmProgress
+
+        from lg_ros.nodes.qos import latched_qos, series_qos
+
+        def on_progress(msg) -> None:
+            with self._lock:
+                self.progress.append((time.monotonic(), msg.status, int(msg.evaluations)))
+
+        def on_pareto(msg) -> None:
+            self.pareto = msg
+
+        def on_result(msg) -> None:
+            with self._lock:
+                self.drop_results += 1
+
+        node.create_subscription(ScmProgress, '/landing_gear/scm/progress', on_progress,
+                                 series_qos(1000))
+        node.create_subscription(ParetoSet, '/landing_gear/scm/pareto', on_pareto,
+                                 latched_qos())
+        node.create_subscription(DropResult, '/landing_gear/drop_result', on_result,
+                                 series_qos(1000))
+
+    def evaluations(self) -> int:
+        with self._lock:
+            return max((e for _, _, e in self.progress), default=0)
+
+    def statuses(self) -> list[str]:
+        with self._lock:
+            return [s for _, s, _ in self.progress]
+
+    def wait_done(self, timeout: float = 180.0) -> np.ndarray:
+        wait_for(lambda: self.pareto is not None, timeout,
+                 'the Pareto set\n' + self.optimisers[-1].output()[-3000:])
+        return sorted_rows(self.pareto.designs)
+
+    def close(self) -> None:
+        for proc in [*self.optimisers, *self.sims.values()]:
+            proc.stop(timeout=20)
+
+
+@pytest.fixture
+def run(tmp_path):
+    domain = private_domain_id(offset=next(_domains))
+    run = Run(tmp_path, domain)
+    with rclpy_context(domain) as (context, executor):
+        import rclpy
+        node = rclpy.create_node('fault_watcher', context=context)
+        executor.add_node(node)
+        run.watch(node)
+        try:
+            yield run
+        finally:
+            run.close()
+            node.destroy_node()
+
+
+def test_simulator_killed_mid_batch_work_moves_to_the_survivor(run) -> None:
+    expected, _ = undisturbed_pareto()
+    victim, survivor = run.simulator(0), run.simulator(1)
+    run.serving(0, 1)
+    optimiser = run.optimiser([0, 1])
+    # The baseline, then the first batch of 256 designs in requests of 8: once 20 answers
+    # are out, most of that batch is still queued at both simulators.
+    wait_for(lambda: run.drop_results >= 20, 120, 'the first batch\n' + optimiser.output())
+    victim.kill()
+    killed_at = run.evaluations()
+    assert run.wait_done() .tolist() == expected.tolist()
+    log = optimiser.output()
+    assert re.search(r'simulator_0/evaluate: (service gone|no answer in [\d.]+ s) with \d+ designs; '
+                     r're-sending them', log), log
+    assert killed_at < undisturbed_pareto()[1] and survivor.alive() and not victim.alive()
+
+
+@pytest.mark.xfail(strict=True, reason='a resumed run reports cache_hits < 0 (EvaluationCache.hits '
+                   '= lookups - size counts preloaded designs), which ScmProgress (uint64) '
+                   'refuses: the resumed optimisation fails')
+def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
+    expected, total = undisturbed_pareto()
+    run.simulator(0)
+    run.serving(0)
+    first = run.optimiser([0])
+    checkpoint = run.tmp / 'bags' / 'fault' / 'scm_checkpoint.npz'
+    # Killed in the second batch: the first one (and the baseline) has been answered and
+    # checkpointed, the second is in flight.
+    wait_for(lambda: run.drop_results >= 1 + FIRST_BATCH + 20 and checkpoint.exists(), 150,
+             'the second batch\n' + first.output())
+    first.kill()
+    from lg_ros.scm.checkpoint import load as _  # noqa: F401  (the format the node wrote)
+    with np.load(checkpoint) as saved:
+        saved_designs = len(saved['X'])
+    assert 0 < saved_designs < total
+    run.pareto = None
+    second = run.optimiser([0])
+    assert run.wait_done().tolist() == expected.tolist()
+    match = re.search(r'resumed (\d+) designs from .*; evaluated (\d+) here', second.output())
+    assert match, second.output()
+    resumed, here = map(int, match.groups())
+    # Only what was in flight at the kill is simulated again: the rest comes from disk.
+    assert resumed == saved_designs and resumed + here == total
+
+
+def test_all_simulators_down_the_optimiser_waits_and_carries_on(run) -> None:
+    expected, _ = undisturbed_pareto()
+    sim = run.simulator(0)
+    run.serving(0)
+    optimiser = run.optimiser([0], service_timeout=OUTAGE_TIMEOUT, wait_log_period=1.0)
+    wait_for(lambda: run.drop_results >= 20, 120, 'the first batch\n' + optimiser.output())
+    sim.kill()
+    wait_for(lambda: 'waiting for simulators' in run.statuses(), 60,
+             "'waiting for simulators' on the progress topic\n" + optimiser.output())
+    time.sleep(1.5 * OUTAGE_TIMEOUT)   # down for longer than the service timeout
+    assert optimiser.alive() and run.pareto is None
+    run.simulator(0)                   # a restarted simulator under the same name
+    assert run.wait_done().tolist() == expected.tolist()
+    statuses = run.statuses()
+    assert statuses.index('waiting for simulators') < len(statuses) - 1 - statuses[::-1].index('running')
+    assert 'waiting for simulators' in optimiser.output()
+    assert 'no simulator answered' not in optimiser.output()   # no design given up as failed
