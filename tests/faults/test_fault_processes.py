@@ -125,8 +125,10 @@ class Run:
             return [s for _, s, _ in self.progress]
 
     def wait_done(self, timeout: float = 180.0) -> np.ndarray:
-        wait_for(lambda: self.pareto is not None, timeout,
-                 'the Pareto set\n' + self.optimisers[-1].output()[-3000:])
+        optimiser = self.optimisers[-1]
+        wait_for(lambda: self.pareto is not None or 'optimisation failed' in optimiser.output(),
+                 timeout, 'the Pareto set\n' + optimiser.output()[-3000:])
+        assert self.pareto is not None, optimiser.output()[-3000:]
         return sorted_rows(self.pareto.designs)
 
     def close(self) -> None:
