@@ -8,6 +8,11 @@ efficiency = throughput(N) / (N * throughput(1)). This machine has os.cpu_count(
 (shared with whatever else runs), so beyond that many simulators no gain is possible.
 
     .venv/bin/python bench/bench_scale.py [--designs 256] [--repeats 2] [--simulators 1 2 4]
+                                          [--numba-threads 1]
+
+evaluate_designs runs a batch on all cores already (numba prange), so on one machine a
+second simulator only shares the same cores; --numba-threads 1 pins each simulator to one
+thread, which shows the scale-out a cluster of single-core workers would get.
 """
 from __future__ import annotations
 
@@ -31,7 +36,7 @@ def designs(n: int, seed: int = 6) -> np.ndarray:
 
 
 def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path,
-            params) -> float:
+            params, numba_threads: int | None) -> float:
     """Best-of-`repeats` designs/s of `batch` over `count` simulator processes."""
     import rclpy
     from rclpy.executors import MultiThreadedExecutor
@@ -39,6 +44,8 @@ def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: P
     from lg_ros.nodes.evaluation_client import ServiceEvaluator
 
     env = ros_env(domain)
+    if numba_threads:
+        env['NUMBA_NUM_THREADS'] = str(numba_threads)
     sims = [start_node(f'simulator_{i}', [sys.executable, '-m', 'lg_ros.nodes.simulator_node',
                                           '--ros-args', '-r', f'__node:=simulator_{i}'],
                        env, log_dir) for i in range(count)]
@@ -79,6 +86,8 @@ def main() -> int:
     parser.add_argument('--designs', type=int, default=256)
     parser.add_argument('--repeats', type=int, default=2)
     parser.add_argument('--simulators', type=int, nargs='+', default=[1, 2, 4])
+    parser.add_argument('--numba-threads', type=int, default=None,
+                        help='threads per simulator process (default: numba, all cores)')
     args = parser.parse_args()
     ensure_ament_prefix()
     batch = designs(args.designs)
@@ -93,10 +102,12 @@ def main() -> int:
     rates = {}
     with tempfile.TemporaryDirectory(prefix='bench_scale_') as logs:
         for count in args.simulators:
-            rates[count] = measure(count, batch, args.repeats, domain, Path(logs), params)
+            rates[count] = measure(count, batch, args.repeats, domain, Path(logs), params,
+                                   args.numba_threads)
     base = rates.get(1)
+    threads = args.numba_threads or 'all'
     print(f'\nsharded evaluation, {len(batch)} designs per batch, full 5 s drops, '
-          f'{os.cpu_count()} cores')
+          f'{os.cpu_count()} cores, numba threads per simulator: {threads}')
     print(f'{"simulators":>10} {"designs/s":>10} {"speed-up":>9} {"efficiency":>10}')
     print(f'{"in-process":>10} {in_process:10.1f} {"":>9} {"":>10}   (evaluate_designs, reference)')
     for count, rate in rates.items():
