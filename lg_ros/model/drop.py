@@ -11,6 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from lg_ros.errors import DesignError
 from lg_ros.model import integrator as core
 from lg_ros.model import laws
 from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
@@ -246,6 +247,10 @@ def evaluate_designs(params: GearParams, designs: Any, model: str = 'flexible',
     NaN objectives and metrics and a reason in errors; the rest of the batch is unaffected.
     """
     tire = _check_model(model, tire_model)
+    try:
+        iter(designs)
+    except TypeError:   # not a batch at all: no design to attach a per-design error to
+        raise DesignError(f'designs must be a (B, 4) array, got {type(designs).__name__}') from None
     input_errors = validate_designs(designs, bounded=False)
     count = len(input_errors)
     batch = np.full((count, 4), np.nan)

@@ -237,5 +237,6 @@ def load_gear_params(path: str | Path | None = None) -> GearParams:
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' line {mark.line + 1}' if mark is not None else ''
-        raise ConfigError(f'{path}:{where} invalid YAML ({getattr(exc, "problem", exc)})') from None
+        problem = ' '.join(str(getattr(exc, 'problem', None) or exc).split())  # one line
+        raise ConfigError(f'{path}:{where} invalid YAML ({problem})') from None
     return gear_params_from_dict(_ros_parameters(document, str(path)), source=str(path))

@@ -117,8 +117,6 @@ def test_absurd_pool_designs_fail_with_a_reason() -> None:
     assert all(error for _, ok, error in results if not ok)
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason='issue 2: a scalar or None batch raises TypeError, not a DesignError')
 @pytest.mark.parametrize('designs', [5.0, None])
 def test_non_sequence_batch_is_a_design_error(designs) -> None:
     with pytest.raises(LgError):

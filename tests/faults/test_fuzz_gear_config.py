@@ -111,7 +111,6 @@ def test_random_text(text) -> None:
     assert_one_line_config_error(lambda: load_text(text))
 
 
-@pytest.mark.xfail(strict=True, reason='issue 2: a YAML ReaderError message spans two lines')
 def test_control_characters_are_a_one_line_error() -> None:
     assert assert_one_line_config_error(lambda: load_text(GEAR_YAML + '\x1f')) is not None
 
