@@ -42,8 +42,8 @@ class ScmProgress:
     n_levels: int         # passes in the run, levels + 1
     cells_done: int       # cells mapped so far at this level (expansions included)
     cells_total: int      # cells known to need mapping at this level so far
-    evaluations: int      # distinct designs evaluated (resumed ones included)
-    cache_hits: int       # lookups answered by the cache
+    evaluations: int      # distinct designs reached so far (resumed ones as the replay reaches them)
+    cache_hits: int       # lookups answered by the cache (same at each step as an unresumed run)
     candidates: int       # periodic cells found at the last finished level
     elapsed: float        # [s] since the run started
 
@@ -78,7 +78,7 @@ class LevelStats:
     transient: int
     sink: int
     groups: int
-    evaluations: int        # new distinct designs at this level
+    evaluations: int        # distinct designs first reached at this level
     lookups: int            # designs asked for at this level (evaluated or cached)
     wall_time: float
 
@@ -93,6 +93,8 @@ class ScmResult:
     n_cache_hits: int                     # lookups answered by the cache
     n_evaluated_here: int                 # designs this process passed to the problem
     n_resumed: int                        # designs loaded from the checkpoint
+    n_in_flight: int                      # of n_evaluated_here: the first batch after a resume,
+                                          # the one the interrupted run had in flight (0 if none)
     wall_time: float
     history: list[LevelStats]
     levels: list[LevelCells] = field(repr=False)
@@ -173,12 +175,12 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     candidates = 0
     for level in range(levels + 1):
         state['level'] = level
-        level_start, size0, lookups0 = time.perf_counter(), cache.size, cache.lookups
+        level_start, reached0, lookups0 = time.perf_counter(), cache.reached, cache.lookups
 
         def report(done: int, total: int) -> None:
             if progress is not None:
                 progress(ScmProgress(level=level, n_levels=levels + 1, cells_done=done,
-                                     cells_total=total, evaluations=cache.size,
+                                     cells_total=total, evaluations=cache.reached,
                                      cache_hits=cache.hits, candidates=candidates,
                                      elapsed=time.perf_counter() - started))
 
@@ -205,7 +207,7 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
             refined=int(np.count_nonzero(refine)),
             transient=int(np.count_nonzero(kind == TRANSIENT)),
             sink=int(np.count_nonzero(kind == SINK_KIND)), groups=un.n_groups,
-            evaluations=cache.size - size0, lookups=cache.lookups - lookups0,
+            evaluations=cache.reached - reached0, lookups=cache.lookups - lookups0,
             wall_time=time.perf_counter() - level_start))
         report(int(un.cells.size), int(un.cells.size))
         if level == levels or candidates == 0:
@@ -222,6 +224,7 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
         pareto_cells=last.cells[front], cells_per_level=[h.cells_mapped for h in history],
         n_evaluations=cache.size, n_cache_hits=cache.hits,
         n_evaluated_here=cache.evaluated_here, n_resumed=n_resumed,
+        n_in_flight=cache.first_batch_here if n_resumed else 0,
         wall_time=time.perf_counter() - started, history=history, levels=level_cells)
 
 

@@ -28,8 +28,11 @@ class EvaluationCache:
     """Exact-design memo in front of `problem.evaluate`: no design is evaluated twice.
 
     Keys are the bytes of the float64 design row, so only bit-identical designs hit.
-    `lookups` counts rows asked for, `size` the distinct designs held; their difference is
-    the number of cache hits, the same for an uninterrupted run and a resumed one.
+    `lookups` counts rows asked for and `reached` the distinct designs among them; their
+    difference is the number of cache hits. Designs preloaded from a checkpoint count as
+    reached only once a lookup asks for them, so a resumed run, which replays the same
+    sequence, reports the same counts at every step as an uninterrupted one (counting
+    `size` instead would make hits negative while the replay is behind the checkpoint).
     """
 
     def __init__(self, problem: Problem, n_objectives: int | None = None,
@@ -41,8 +44,11 @@ class EvaluationCache:
         self._x: list[np.ndarray] = []
         self._f: list[np.ndarray] = []
         self._ok: list[np.ndarray] = []
+        self._reached = np.zeros(0, bool)   # per stored design: asked for in this process
+        self._unreached = 0                 # preloaded designs no lookup has asked for yet
         self.lookups = 0
         self.evaluated_here = 0      # designs this process passed to the problem
+        self.first_batch_here = 0    # designs in this process's first problem batch
         self.batches = 0
         self.on_batch = on_batch
 
@@ -51,13 +57,19 @@ class EvaluationCache:
         return len(self._index)
 
     @property
+    def reached(self) -> int:
+        """Distinct designs asked for so far (evaluated here or found in the preload)."""
+        return self.size - self._unreached
+
+    @property
     def hits(self) -> int:
-        return self.lookups - self.size
+        return self.lookups - self.reached
 
     def preload(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray) -> None:
         """Fill the cache from a checkpoint (rows in their original evaluation order)."""
         if len(X):
-            self._store(np.asarray(X, float), np.asarray(F, float), np.asarray(ok, bool))
+            self._store(np.asarray(X, float), np.asarray(F, float), np.asarray(ok, bool),
+                        reached=False)
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """All cached designs, objectives and ok flags, in evaluation order."""
@@ -66,12 +78,15 @@ class EvaluationCache:
             return np.zeros((0, self.dim)), np.zeros((0, m)), np.zeros(0, bool)
         return np.concatenate(self._x), np.concatenate(self._f), np.concatenate(self._ok)
 
-    def _store(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray) -> None:
+    def _store(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray, reached: bool = True) -> None:
         if self.m is None:
             self.m = F.shape[1]
         base = self.size
         for i, row in enumerate(X):
             self._index[row.tobytes()] = base + i
+        self._reached = np.concatenate([self._reached, np.full(self.size - base, reached)])
+        if not reached:
+            self._unreached += self.size - base
         self._x.append(X)
         self._f.append(F)
         self._ok.append(ok)
@@ -94,11 +109,17 @@ class EvaluationCache:
             if self.m is not None and F.shape[1] != self.m:
                 raise ValueError(f'problem returned {F.shape[1]} objectives, expected {self.m}')
             self._store(Xn, F, ok)
+            if not self.batches:
+                self.first_batch_here = len(Xn)
             self.evaluated_here += len(Xn)
             self.batches += 1
             if self.on_batch is not None:
                 self.on_batch(self)
         rows = np.fromiter((self._index[k] for k in keys), dtype=np.int64, count=len(keys))
+        if self._unreached:
+            first_time = np.unique(rows[~self._reached[rows]])
+            self._reached[first_time] = True
+            self._unreached -= first_time.size
         Fall, okall = self._flat_arrays()
         return Fall[rows], okall[rows]
 

@@ -125,6 +125,51 @@ def _batches(log: Path) -> list[set[bytes]]:
     return out
 
 
+class Interrupted(Exception):
+    pass
+
+
+class DiesAfter(TwoPoints):
+    """TwoPoints whose process "dies" in its n-th batch, after n - 1 were checkpointed."""
+
+    def __init__(self, n_batches: int) -> None:
+        super().__init__()
+        self.left = n_batches
+
+    def evaluate(self, X):
+        self.left -= 1
+        if self.left < 0:
+            raise Interrupted
+        return super().evaluate(X)
+
+
+@pytest.mark.parametrize('batches_before_kill', [1, 4, 9])
+def test_a_resumed_run_counts_evaluations_and_hits_like_an_undisturbed_one(
+        tmp_path, batches_before_kill):
+    def counts(problem, checkpoint=None):
+        seen = []
+        result = optimise(problem, 10, levels=1, batch_size=16, checkpoint=checkpoint,
+                          progress=lambda s: seen.append((s.evaluations, s.cache_hits)))
+        return result, seen
+
+    reference, expected = counts(TwoPoints())
+    ck = tmp_path / 'run.npz'
+    with pytest.raises(Interrupted):
+        counts(DiesAfter(batches_before_kill), str(ck))
+    with np.load(ck) as data:
+        saved = len(data['X'])
+    p = DiesAfter(10 ** 9)                   # the same problem type: the checkpoint fits
+    resumed, seen = counts(p, str(ck))
+    # every progress report of the replay equals the undisturbed run's at the same step
+    assert seen == expected and min(h for _, h in seen) >= 0
+    assert (resumed.n_evaluations, resumed.n_cache_hits) == (reference.n_evaluations,
+                                                             reference.n_cache_hits)
+    assert [h.evaluations for h in resumed.history] == [h.evaluations for h in reference.history]
+    assert resumed.n_resumed == saved and resumed.n_evaluated_here == reference.n_evaluations - saved
+    # the batch the kill interrupted is the first one simulated again
+    assert resumed.n_in_flight == len(p.calls[0]) > 0 and reference.n_in_flight == 0
+
+
 @pytest.mark.parametrize('kill_after_level1_lines', [0, 3])
 def test_sigkill_mid_level_then_resume_gives_the_same_set(tmp_path, kill_after_level1_lines):
     ck, log1, log2 = tmp_path / 'ck.npz', tmp_path / 'log1.txt', tmp_path / 'log2.txt'
