@@ -6,8 +6,9 @@
     scm_config: ''              # SCM config YAML; '' = SCM defaults (the paper's resolution)
     gear_config: ''             # gear params; '' = the SCM config's, else the packaged one
     run_name: ''                # '' = run-<date>-<time>
-    bags_dir: bags              # the checkpoint goes to <bags_dir>/<run_name>/
-    checkpoint: ''              # '' = <bags_dir>/<run_name>/scm_checkpoint.npz; 'none' = off
+    bags_dir: bags
+    state_dir: ''               # '' = <bags_dir>/<run_name>.state/ (checkpoint, drop_ids)
+    checkpoint: ''              # '' = <state_dir>/scm_checkpoint.npz; 'none' = off
     autostart: false            # optimise at start-up, without an Optimise goal
     evaluate_services: ['/landing_gear/simulator/evaluate']
     run_drop_service: ''        # '' = beside the first evaluate service

@@ -33,6 +33,7 @@ RECORDED_TOPICS = ('gear_state', 'tire_force', 'strut_stress', 'drop_result', 's
 class PipelineOptions:
     run_name: str = ''
     bags_dir: Path = Path('bags')
+    resume_from: str = ''                     # a killed run whose optimiser state to resume
     simulators: int = 1
     gear_config: Path | None = None
     scm_config: Path | None = None            # an SCM file; else `scm` (inline) is the goal
@@ -52,7 +53,7 @@ class PipelineOptions:
             raise ConfigError(f'{path}: not valid YAML ({str(exc).splitlines()[0]})') from None
         if not isinstance(doc, dict):
             raise ConfigError(f'{path}: expected a mapping of pipeline settings')
-        known = {f for f in cls.__dataclass_fields__} - {'progress'}
+        known = {f for f in cls.__dataclass_fields__} - {'progress', 'resume_from'}
         unknown = sorted(set(doc) - known)
         if unknown:
             raise ConfigError(f'{path}: unknown key {unknown[0]!r} (known: {", ".join(sorted(known))})')
@@ -106,6 +107,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument('--run-name', default=None, help='bag directory name (default: '
                         'run-<date>-<time>); an existing bag is never overwritten')
     parser.add_argument('--bags-dir', type=Path, default=None)
+    parser.add_argument('--resume-from', default=None, metavar='RUN',
+                        help='continue the optimisation of an interrupted run from its state '
+                             '(bags/RUN.state/) into a new bag (--run-name)')
     parser.add_argument('--simulators', type=int, default=None,
                         help='simulator processes; batches are split across them')
     parser.add_argument('--scm', type=Path, default=None, metavar='SCM_YAML',
@@ -121,7 +125,8 @@ def run(args: argparse.Namespace) -> int:
     from lg_ros.paths import config_path
     options = PipelineOptions.from_config(
         args.config or config_path('pipeline.yaml'), run_name=args.run_name,
-        bags_dir=args.bags_dir, simulators=args.simulators, scm_config=args.scm,
+        bags_dir=args.bags_dir, resume_from=args.resume_from, simulators=args.simulators,
+        scm_config=args.scm,
         gear_config=args.gear, progress=not args.no_progress)
     if args.scm is not None:
         options = replace(options, scm={})
@@ -152,6 +157,7 @@ def knee_table(result) -> str:
 def run_pipeline(options: PipelineOptions) -> PipelineRun:
     from lg_ros.cli.node_processes import (executable, private_domain_id, ros_args, ros_env,
                                            start_node)
+    from lg_ros.nodes.optimiser_node import state_dir
     from lg_ros.nodes.recorder_node import default_run_name
     from lg_ros.paths import config_path
 
@@ -160,7 +166,12 @@ def run_pipeline(options: PipelineOptions) -> PipelineRun:
     bags_dir = Path(options.bags_dir)
     bag_dir = bags_dir / run_name
     if bag_dir.exists():
-        raise LgError(f'{bag_dir} exists already; choose another --run-name')
+        raise LgError(f'{bag_dir} exists already; choose another --run-name (with '
+                      f'--resume-from {run_name} to continue its optimisation)')
+    # The optimiser's checkpoint and drop ids live beside the bag, which is never reused.
+    optimiser_state = state_dir(bags_dir, options.resume_from or run_name)
+    if options.resume_from and not optimiser_state.is_dir():
+        raise LgError(f'--resume-from {options.resume_from}: no optimiser state {optimiser_state}')
     log_dir = bags_dir / '.logs' / run_name
     domain_id = private_domain_id()
     env = ros_env(domain_id)
@@ -189,7 +200,7 @@ def run_pipeline(options: PipelineOptions) -> PipelineRun:
         procs['optimiser'] = start_node('optimiser', [str(executable('optimiser_node')),
                                                       *ros_args([files['optimiser']], {
             'run_name': run_name, 'bags_dir': str(bags_dir), 'gear_config': str(gear),
-            'evaluate_services': services})], env, log_dir)
+            'state_dir': str(optimiser_state), 'evaluate_services': services})], env, log_dir)
         for service in services:  # every simulator serves before the first batch is split
             client.wait_for_service(service, procs, options.startup_timeout)
         client.wait_until_ready(procs, options.startup_timeout)

@@ -36,6 +36,11 @@ CONVENTIONAL = ('two_mass', 'linear')   # MODEL.md §3: the conventional model
 IMPROVED = ('flexible', 'hybrid')       # ... and the paper's improved model
 
 
+def state_dir(bags_dir: str | Path, run_name: str) -> Path:
+    """Where the optimiser of a run keeps what a restart resumes from: beside its bag."""
+    return Path(bags_dir) / f'{run_name}.state'
+
+
 class DropIds:
     """Drop ids unique in a run, across simulators and restarts: the next one is on disk
     (written before ids are handed out) whenever a state file is given."""
@@ -65,9 +70,10 @@ class OptimiserNode(Node):
         self.declare_parameters('', [
             ('scm_config', ''),            # SCM config YAML; '' = the SCM defaults (the paper's)
             ('gear_config', ''),           # gear params file; '' = scm_config's, else packaged
-            ('run_name', ''),              # names bags/<run_name>/ and the checkpoint in it
+            ('run_name', ''),              # names the bag and the state directory
             ('bags_dir', 'bags'),
-            ('checkpoint', ''),            # '' = <bags_dir>/<run_name>/scm_checkpoint.npz; 'none'
+            ('state_dir', ''),             # '' = <bags_dir>/<run_name>.state: checkpoint, drop_ids
+            ('checkpoint', ''),            # '' = <state_dir>/scm_checkpoint.npz; 'none' = off
             ('autostart', False),          # optimise at start-up without an action goal
             ('evaluate_services', ['/landing_gear/simulator/evaluate']),
             ('evaluate_namespace', ''),    # also use every evaluate service under it (issue 6)
@@ -79,14 +85,16 @@ class OptimiserNode(Node):
             ('publish_drops', True),       # full drops of the baselines and knee designs
         ])
         p = {name: self.get_parameter(name).value for name in (
-            'scm_config', 'gear_config', 'run_name', 'bags_dir', 'checkpoint', 'autostart',
+            'scm_config', 'gear_config', 'run_name', 'bags_dir', 'state_dir', 'checkpoint', 'autostart',
             'evaluate_services', 'evaluate_namespace', 'run_drop_service', 'request_size', 'service_timeout',
             'retries', 'wait_log_period', 'publish_drops')}
         self.settings = p
         self.run_name = p['run_name'] or default_run_name()
-        self.run_dir = Path(p['bags_dir']) / self.run_name
+        # Not inside the bag directory: the recorder never reuses a bag, and a restart under
+        # the same run name must find the state of the run it resumes.
+        self.state_dir = Path(p['state_dir'] or state_dir(p['bags_dir'], self.run_name))
         self.checkpoint = None if p['checkpoint'] == 'none' else Path(
-            p['checkpoint'] or self.run_dir / 'scm_checkpoint.npz')
+            p['checkpoint'] or self.state_dir / 'scm_checkpoint.npz')
         self.evaluate_services = [s for s in p['evaluate_services'] if s]
         if not self.evaluate_services and not p['evaluate_namespace']:
             raise LgError('evaluate_services is empty: name at least one simulator service '
@@ -94,7 +102,7 @@ class OptimiserNode(Node):
         run_drop = p['run_drop_service'] or (self.evaluate_services[0].rsplit('/', 1)[0] if self.evaluate_services
                                              else '/landing_gear/simulator') + '/run_drop'
         self.drop_ids = DropIds(None if self.checkpoint is None
-                                else self.checkpoint.with_name('drop_ids'))
+                                else self.state_dir / 'drop_ids')
         self.stopping = threading.Event()
         self.busy = threading.Lock()
         self.group = ReentrantCallbackGroup()
@@ -204,7 +212,9 @@ class OptimiserNode(Node):
                        **config.scm_kwargs())
         if scm.n_resumed:
             self.get_logger().info(f'resumed {scm.n_resumed} designs from {self.checkpoint}; '
-                                   f'evaluated {scm.n_evaluated_here} here')
+                                   f'evaluated {scm.n_evaluated_here} here, '
+                                   f'{scm.n_in_flight} of them again (in flight when the '
+                                   'last run stopped)')
         knee = np.zeros(len(scm.pareto_x), dtype=bool)
         if len(scm.pareto_x):
             knee[knee_set(scm.pareto_f, config.knee_c, config.knee_k)] = True

@@ -169,15 +169,13 @@ def test_simulator_killed_mid_batch_work_moves_to_the_survivor(run) -> None:
     assert killed_at < undisturbed_pareto()[1] and survivor.alive() and not victim.alive()
 
 
-@pytest.mark.xfail(strict=True, reason='a resumed run reports cache_hits < 0 (EvaluationCache.hits '
-                   '= lookups - size counts preloaded designs), which ScmProgress (uint64) '
-                   'refuses: the resumed optimisation fails')
 def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
     expected, total = undisturbed_pareto()
     run.simulator(0)
     run.serving(0)
     first = run.optimiser([0])
-    checkpoint = run.tmp / 'bags' / 'fault' / 'scm_checkpoint.npz'
+    # The state lives beside the bag, not in it: the recorder never reuses a bag directory.
+    checkpoint = run.tmp / 'bags' / 'fault.state' / 'scm_checkpoint.npz'
     # Killed in the second batch: the first one (and the baseline) has been answered and
     # checkpointed, the second is in flight.
     wait_for(lambda: run.drop_results >= 1 + FIRST_BATCH + 20 and checkpoint.exists(), 150,
@@ -188,13 +186,22 @@ def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
         saved_designs = len(saved['X'])
     assert 0 < saved_designs < total
     run.pareto = None
+    resumed_from = len(run.progress)
     second = run.optimiser([0])
     assert run.wait_done().tolist() == expected.tolist()
-    match = re.search(r'resumed (\d+) designs from .*; evaluated (\d+) here', second.output())
+    match = re.search(r'resumed (\d+) designs from .*; evaluated (\d+) here, (\d+) of them '
+                      r'again \(in flight', second.output())
     assert match, second.output()
-    resumed, here = map(int, match.groups())
-    # Only what was in flight at the kill is simulated again: the rest comes from disk.
-    assert resumed == saved_designs and resumed + here == total
+    resumed, here, again = map(int, match.groups())
+    # Only what was in flight at the kill is simulated again: the rest comes from disk. The
+    # kill fell in the last batch, so everything simulated after the restart is that batch.
+    assert resumed == saved_designs and resumed + here == total and again == here > 0
+    # The resumed run counts like an undisturbed one: evaluations climb to the same total.
+    after = [e for _, status, e in run.progress[resumed_from:] if status == 'running']
+    assert after == sorted(after) and max(after) == total
+    assert re.search(rf'Pareto set: \d+ points, \d+ knee; {total} evaluations, \d+ cache hits',
+                     second.output()), second.output()[-2000:]
+    assert not (run.tmp / 'bags' / 'fault').exists()   # nothing written where the bag goes
 
 
 def test_all_simulators_down_the_optimiser_waits_and_carries_on(run) -> None:
@@ -214,3 +221,14 @@ def test_all_simulators_down_the_optimiser_waits_and_carries_on(run) -> None:
     assert statuses.index('waiting for simulators') < len(statuses) - 1 - statuses[::-1].index('running')
     assert 'waiting for simulators' in optimiser.output()
     assert 'no simulator answered' not in optimiser.output()   # no design given up as failed
+
+
+def test_pipeline_resume_needs_the_state_and_never_reuses_a_bag(tmp_path) -> None:
+    from lg_ros.cli.pipeline import PipelineOptions, run_pipeline
+    from lg_ros.errors import LgError
+    (tmp_path / 'old').mkdir()   # the killed run's bag
+    with pytest.raises(LgError, match=r'old exists already.*--resume-from old'):
+        run_pipeline(PipelineOptions(run_name='old', bags_dir=tmp_path))
+    with pytest.raises(LgError, match=r'--resume-from old: no optimiser state .*old\.state'):
+        run_pipeline(PipelineOptions(run_name='new', bags_dir=tmp_path, resume_from='old'))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['old']
