@@ -9,8 +9,9 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import sys
 from pathlib import Path
+
+from lg_ros.cli.progress import LevelProgressBar
 
 # The paper's reported changes of its chosen knee design against the baseline (MODEL.md §11)
 PAPER_CHANGES = {'peak_acceleration': '-18%', 'F1': '-6%', 'efficiency': '+10%',
@@ -66,10 +67,10 @@ def run(args: argparse.Namespace) -> int:
     if args.checkpoint is not None:
         args.checkpoint.parent.mkdir(parents=True, exist_ok=True)
 
-    bar = _ProgressBar(enabled=not args.no_progress)
+    bar = LevelProgressBar(enabled=not args.no_progress)
     try:
         result = optimise(problem, checkpoint=None if args.checkpoint is None
-                          else str(args.checkpoint), progress=bar, **config.scm_kwargs())
+                          else str(args.checkpoint), progress=_show_on(bar), **config.scm_kwargs())
     finally:
         bar.close()
 
@@ -87,32 +88,10 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-class _ProgressBar:
-    """tqdm bar per level, fed by the optimiser's progress callback."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.bar = None
-        self.level = None
-
-    def __call__(self, p) -> None:
-        if not self.enabled:
-            return
-        from tqdm import tqdm
-        if p.level != self.level:
-            self.close()
-            self.level = p.level
-            self.bar = tqdm(total=p.cells_total, unit='cell', file=sys.stderr, dynamic_ncols=True,
-                            desc=f'SCM level {p.level + 1}/{p.n_levels}')
-        self.bar.total = max(p.cells_total, p.cells_done)
-        self.bar.n = p.cells_done
-        self.bar.set_postfix(evals=p.evaluations, hits=p.cache_hits, refresh=False)
-        self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
+def _show_on(bar: LevelProgressBar):
+    """The optimiser's progress callback, drawn on the bar."""
+    return lambda p: bar.show(p.level, p.n_levels, p.cells_done, p.cells_total,
+                              f'evals={p.evaluations}, hits={p.cache_hits}')
 
 
 def _write_csv(path: Path, problem, result, table, is_knee, rows) -> None:

@@ -13,7 +13,6 @@ closes an indexed bag): SIGINT first, escalating only on timeout.
 from __future__ import annotations
 
 import argparse
-import sys
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -22,6 +21,7 @@ from typing import Any
 
 import yaml
 
+from lg_ros.cli.progress import LevelProgressBar
 from lg_ros.errors import ConfigError, LgError
 
 NAMESPACE = '/landing_gear'
@@ -282,9 +282,9 @@ class _GoalClient:
 
     def send_goal(self, config_path: str, config_yaml: str, procs: dict, progress: bool):
         from lg_interfaces.action import Optimise
-        bar = _ProgressBar(progress)
+        bar = LevelProgressBar(progress)
         goal = Optimise.Goal(config_path=config_path, config_yaml=config_yaml)
-        future = self.action.send_goal_async(goal, feedback_callback=bar.update)
+        future = self.action.send_goal_async(goal, feedback_callback=_show_on(bar))
         handle = self._wait(future, procs)
         if not handle.accepted:
             raise LgError('the optimiser rejected the goal')
@@ -318,30 +318,9 @@ def _check_alive(procs: dict) -> None:
                           f'{proc.log_tail()}')
 
 
-class _ProgressBar:
-    """A tqdm bar over the cells of the current SCM level, fed by action feedback."""
-
-    def __init__(self, enabled: bool) -> None:
-        self.enabled = enabled
-        self.bar = None
-        self.level = None
-
-    def update(self, feedback_msg) -> None:
-        if not self.enabled:
-            return
-        from tqdm import tqdm
+def _show_on(bar: LevelProgressBar):
+    """The Optimise action's feedback callback, drawn on the bar."""
+    def show(feedback_msg) -> None:
         p = feedback_msg.feedback.progress
-        if self.bar is None or p.level != self.level:
-            if self.bar is not None:
-                self.bar.close()
-            self.level = p.level
-            self.bar = tqdm(total=max(1, p.cells_total), unit='cell', file=sys.stderr,
-                            desc=f'SCM level {p.level + 1}/{max(1, p.levels)}')
-        self.bar.total = max(self.bar.total, p.cells_total)
-        self.bar.n = p.cells_done
-        self.bar.set_postfix_str(f'{p.evaluations} drops, {p.status}', refresh=False)
-        self.bar.refresh()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
+        bar.show(p.level, p.levels, p.cells_done, p.cells_total, f'{p.evaluations} drops, {p.status}')
+    return show
