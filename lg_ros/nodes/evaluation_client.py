@@ -3,9 +3,18 @@
 `ServiceEvaluator` has the signature and result of `lg_ros.model.evaluate_designs`, so
 `GearProblem(evaluate_batch=...)` runs unchanged over ROS. Each batch is cut into requests
 of at most `request_size` designs, dealt to every live simulator in proportion to its
-measured designs/s. A request that times out or fails is re-sent elsewhere; while no
-simulator is up the evaluator waits and says so, and never gives up on its own. It blocks
-the calling thread on futures that an executor spinning in another thread completes.
+measured designs/s. While no simulator is up the evaluator waits and says so, and never
+gives up on its own. It blocks the calling thread on futures that an executor spinning in
+another thread completes.
+
+A simulator answers its queue in order, so when the oldest request it holds is lost (no
+answer by its deadline, or the service gone) every request queued behind it is re-sent
+too: a simulator SIGKILLed and restarted under the same name before DDS notices stays
+"ready" throughout, and the requests the dead process held would otherwise each wait out
+their own deadline. Only the designs of that oldest request, the one the simulator was
+working on, are charged an attempt; they are re-sent one design per request, so a design
+that kills or hangs every simulator is isolated and, after `retries` re-sends, reported
+failed while the designs that shared its request are answered.
 """
 from __future__ import annotations
 
@@ -96,13 +105,14 @@ class ServiceEvaluator:
         errors = [''] * n
         ids = np.asarray(self._allocate_ids(n) if self._allocate_ids else [], dtype=np.int64)
         attempts = np.zeros(n, dtype=int)
+        suspect = np.zeros(n, dtype=bool)   # was in a request its simulator died or hung on
         pending = np.arange(n)
         while pending.size:
             live = self._wait_for_simulators()
-            calls = self._send(live, pending, designs, ids, model, tire_model or '',
+            calls = self._send(live, pending, suspect, designs, ids, model, tire_model or '',
                                float(params.V0))
             failed = []
-            for sim, rows, future, sent in self._collect(calls):
+            for (sim, rows, future, sent), charged in self._collect(calls):
                 response = future.result() if future.done() else None
                 if response is not None and self._store(response, rows, objectives, metrics,
                                                         ok, errors):
@@ -110,13 +120,15 @@ class ServiceEvaluator:
                     self.shares[sim.service] += len(rows)
                     continue
                 self.probation.fail(sim)
-                if response is not None:   # a wrong answer counts; silence is only re-sent
+                if response is not None or charged:   # requests queued behind are not
                     attempts[rows] += 1
+                    suspect[rows] |= response is None
                 failed.append(rows)
             pending = np.concatenate(failed) if failed else np.zeros(0, dtype=int)
-            given_up = pending[attempts[pending] > self.retries]
-            for i in given_up:
-                errors[i] = f'no simulator answered in {self.retries + 1} attempts'
+            for i in pending[attempts[pending] > self.retries]:
+                errors[i] = (f'no simulator answered in {self.retries + 1} attempts: '
+                             + ('each simulator it was sent to died or went silent on it'
+                                if suspect[i] else 'the answers were malformed'))
             pending = pending[attempts[pending] <= self.retries]
             self.resent += pending.size
         return Evaluation(objectives=objectives, ok=ok, errors=errors,
@@ -158,15 +170,20 @@ class ServiceEvaluator:
         return live
 
     # -- requests -----------------------------------------------------------------------
-    def _send(self, live, pending, designs, ids, model, tire, gas_volume):
-        """Requests of at most request_size rows, dealt in proportion to speed."""
+    def _send(self, live, pending, suspect, designs, ids, model, tire, gas_volume):
+        """Requests of at most request_size rows, dealt in proportion to speed; suspect
+        rows go first, one per request."""
         calls = []
+        pending = np.concatenate([pending[suspect[pending]], pending[~suspect[pending]]])
         shares = proportional_split(len(pending), [s.designs_per_s for s in live])
         start = 0
         for sim, share in zip(live, shares):
             first = len(calls)   # this simulator's requests queue behind each other
-            for lo in range(start, start + share, self.request_size):
-                rows = pending[lo:min(lo + self.request_size, start + share)]
+            mine = pending[start:start + share]
+            alone = int(suspect[mine].sum())
+            chunks = [mine[i:i + 1] for i in range(alone)] + [
+                mine[lo:lo + self.request_size] for lo in range(alone, share, self.request_size)]
+            for rows in chunks:
                 request = self._srv.Request(
                     designs=designs[rows].ravel().tolist(), n_designs=len(rows), model=model,
                     tire_model=tire, gas_volume=gas_volume,
@@ -184,7 +201,8 @@ class ServiceEvaluator:
             self._wake.notify_all()
 
     def _collect(self, calls):
-        """Yield each call once it is answered, timed out, or its service is gone."""
+        """Yield (call, charged) for each call once it is answered, or lost with the whole
+        queue at its simulator; charged marks the oldest call of a lost queue."""
         waiting = list(calls)
         while waiting:
             if self._cancelled():
@@ -192,23 +210,34 @@ class ServiceEvaluator:
                     sim.client.remove_pending_request(future)
                     self._deadlines.pop(future, None)
                 raise EvaluationCancelled('cancelled during an evaluation')
-            now, still = time.monotonic(), []
+            now, lost, unanswered, answered = time.monotonic(), {}, [], set()
             for call in waiting:
-                sim, rows, future, sent = call
-                lost_at = self._deadlines.get(future, sent + self.timeout)
-                if future.done():
-                    self._deadlines.pop(future, None)
-                    yield call
-                elif now > lost_at or not sim.client.service_is_ready():
-                    self._deadlines.pop(future, None)
-                    sim.client.remove_pending_request(future)
-                    why = (f'no answer in {lost_at - sent:.1f} s' if now > lost_at
-                           else 'service gone')
-                    self._log.warning(f'{sim.service}: {why} with {len(rows)} designs; '
-                                      're-sending them')
-                    yield call
+                if call[2].done():
+                    self._deadlines.pop(call[2], None)
+                    answered.add(call[0].service)
+                    yield call, False
                 else:
-                    still.append(call)
+                    unanswered.append(call)
+            for service in answered:   # the next request there is being worked on from now
+                head = next((c for c in unanswered if c[0].service == service), None)
+                if head is not None:
+                    self._deadlines[head[2]] = min(
+                        self._deadlines.get(head[2], math.inf), now + self.timeout)
+            for sim, _, future, sent in unanswered:
+                lost_at = self._deadlines.get(future, sent + self.timeout)
+                if sim.service not in lost and (now > lost_at or not sim.client.service_is_ready()):
+                    lost[sim.service] = (f'no answer in {lost_at - sent:.1f} s' if now > lost_at
+                                         else 'service gone')
+            still = [call for call in unanswered if call[0].service not in lost]
+            for service, why in lost.items():
+                queue = [call for call in unanswered if call[0].service == service]
+                self._log.warning(f'{service}: {why} with {len(queue[0][1])} designs; '
+                                  f're-sending them, and the {len(queue) - 1} requests '
+                                  'queued behind them')
+                for call in queue:
+                    self._deadlines.pop(call[2], None)
+                    call[0].client.remove_pending_request(call[2])
+                    yield call, call is queue[0]
             waiting = still
             if waiting:
                 with self._wake:

@@ -28,7 +28,7 @@ from std_msgs.msg import String
 from lg_ros.errors import LgError
 from lg_ros.nodes.conversions import pareto_msg
 from lg_ros.nodes.evaluation_client import EvaluationCancelled, ServiceEvaluator
-from lg_ros.nodes.qos import latched_qos, series_qos
+from lg_ros.nodes.qos import latched_qos, progress_qos
 from lg_ros.nodes.recorder_node import default_run_name
 from lg_ros.nodes.runner import run_node
 
@@ -113,7 +113,7 @@ class OptimiserNode(Node):
             cancelled=self._cancelled, callback_group=self.group,
             discover_namespace=p['evaluate_namespace'])
         self.run_drop_client = self.create_client(RunDrop, run_drop, callback_group=self.group)
-        self.progress_pub = self.create_publisher(ScmProgress, 'scm/progress', series_qos(1000))
+        self.progress_pub = self.create_publisher(ScmProgress, 'scm/progress', progress_qos())
         self.pareto_pub = self.create_publisher(ParetoSet, 'scm/pareto', latched_qos())
         self.config_pub = self.create_publisher(String, 'run_config', latched_qos())
         self.action = ActionServer(self, Optimise, 'optimise', self._execute,

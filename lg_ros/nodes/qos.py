@@ -4,7 +4,8 @@ Gear time series and DropResults are reliable with a history deep enough for sev
 whole drops (5001 samples at 1 kHz each). The simulator also waits for acknowledgement
 before its unacknowledged backlog could outgrow that history, so no sample is lost on the
 way to a recorder. Results that late joiners need (the Pareto set, the run config) are
-latched: reliable and transient-local.
+latched: reliable and transient-local. SCM progress is transient-local too, with a deep
+history: a low-rate log that a late joiner wants whole.
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ SERIES_DEPTH = 20_000   # [messages] four 5 s drops at 1 kHz
 
 
 def series_qos(depth: int = SERIES_DEPTH) -> QoSProfile:
-    """Gear time series, DropResults and progress: reliable, volatile, deep history."""
+    """Gear time series and DropResults: reliable, volatile, deep history."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -24,6 +25,15 @@ def series_qos(depth: int = SERIES_DEPTH) -> QoSProfile:
 def latched_qos() -> QoSProfile:
     """The last value for late joiners (Pareto set, run config): transient-local."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def progress_qos(depth: int = 1000) -> QoSProfile:
+    """SCM progress: reliable and transient-local with a deep history, so a monitor or a
+    recorder that joins late (or a restarted optimiser's first messages, sent before
+    discovery completes) still sees the run's progress from its start."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -83,5 +93,6 @@ def to_rosbags_qos(profile: QoSProfile):
     )
 
 
-__all__ = ['SERIES_DEPTH', 'clock_qos', 'latched_qos', 'recording_qos', 'series_qos',
+__all__ = ['SERIES_DEPTH', 'clock_qos', 'latched_qos', 'progress_qos', 'recording_qos',
+           'series_qos',
            'service_qos', 'to_rosbags_qos']

@@ -38,9 +38,11 @@ class NodeProcess:
     """One node process started by a test; stopped by SIGINT or killed by SIGKILL, by pid."""
 
     def __init__(self, module: str, args: list[str], env: dict[str, str], log: Path) -> None:
+        """`module` is a dotted module name, or the path of a script (a test harness)."""
         self.module, self.log_path = module, log
         self._log = log.open('wb')
-        self.proc = subprocess.Popen([sys.executable, '-m', module, *args], env=env, cwd=REPO,
+        target = [module] if module.endswith('.py') else ['-m', module]
+        self.proc = subprocess.Popen([sys.executable, *target, *args], env=env, cwd=REPO,
                                      stdout=self._log, stderr=subprocess.STDOUT,
                                      start_new_session=True)
         self.pid = self.proc.pid
@@ -66,7 +68,8 @@ class NodeProcess:
         return self.proc.returncode
 
     def output(self) -> str:
-        self._log.flush()
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors='replace')
 
 

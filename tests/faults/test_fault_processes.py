@@ -70,12 +70,17 @@ class Run:
         for i in indices:
             client = self.node.create_client(EvaluateDesigns,
                                              f'/landing_gear/simulator_{i}/evaluate')
-            future = None
+            future, sent = None, 0.0
             deadline = time.monotonic() + timeout
             while future is None or not future.done():
-                assert time.monotonic() < deadline, self.sims[i].output()
+                now = time.monotonic()
+                assert now < deadline, self.sims[i].output()
+                if future is not None and now - sent > 2.0:   # sent to a dead namesake?
+                    client.remove_pending_request(future)
+                    future = None
                 if future is None and client.service_is_ready():
                     future = client.call_async(EvaluateDesigns.Request(designs=[], n_designs=0))
+                    sent = now
                 time.sleep(0.1)
             self.node.destroy_client(client)
 
@@ -96,7 +101,7 @@ class Run:
         self.node = node
         from lg_interfaces.msg import DropResult, ParetoSet, ScmProgress
 
-        from lg_ros.nodes.qos import latched_qos, series_qos
+        from lg_ros.nodes.qos import latched_qos, progress_qos, series_qos
 
         def on_progress(msg) -> None:
             with self._lock:
@@ -110,7 +115,7 @@ class Run:
                 self.drop_results += 1
 
         node.create_subscription(ScmProgress, '/landing_gear/scm/progress', on_progress,
-                                 series_qos(1000))
+                                 progress_qos())
         node.create_subscription(ParetoSet, '/landing_gear/scm/pareto', on_pareto,
                                  latched_qos())
         node.create_subscription(DropResult, '/landing_gear/drop_result', on_result,
@@ -165,8 +170,29 @@ def test_simulator_killed_mid_batch_work_moves_to_the_survivor(run) -> None:
     assert run.wait_done() .tolist() == expected.tolist()
     log = optimiser.output()
     assert re.search(r'simulator_0/evaluate: (service gone|no answer in [\d.]+ s) with \d+ designs; '
-                     r're-sending them', log), log
+                     r're-sending them, and the \d+ requests queued behind them', log), log
     assert killed_at < undisturbed_pareto()[1] and survivor.alive() and not victim.alive()
+
+
+def test_simulator_killed_and_restarted_at_once_gets_the_lost_queue(run) -> None:
+    """Restarted under the same name before DDS declares the old process gone, the service
+    never leaves the graph: the dead process's queue is re-sent once its oldest request is
+    overdue, not request by request as each one's own deadline passes."""
+    expected, _ = undisturbed_pareto()
+    victim = run.simulator(0)
+    run.serving(0)
+    optimiser = run.optimiser([0])   # service_timeout 20 s; the batch is 32 requests of 8
+    wait_for(lambda: run.drop_results >= 20, 120, 'the first batch\n' + optimiser.output())
+    victim.kill()
+    run.simulator(0)
+    # The queue is lost 20 s after the last answer before the kill, then the rest of the
+    # run takes seconds: a deadline per request would take 20 s per queued request, minutes.
+    assert run.wait_done(timeout=150).tolist() == expected.tolist()
+    log = optimiser.output()
+    lost = re.findall(r'simulator_0/evaluate: (?:service gone|no answer in [\d.]+ s) with \d+ '
+                      r'designs; re-sending them, and the (\d+) requests queued behind them', log)
+    assert lost and int(lost[0]) > 0, log
+    assert 'no simulator answered' not in log
 
 
 def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
@@ -211,13 +237,14 @@ def test_all_simulators_down_the_optimiser_waits_and_carries_on(run) -> None:
     optimiser = run.optimiser([0], service_timeout=OUTAGE_TIMEOUT, wait_log_period=1.0)
     wait_for(lambda: run.drop_results >= 20, 120, 'the first batch\n' + optimiser.output())
     sim.kill()
-    wait_for(lambda: 'waiting for simulators' in run.statuses(), 60,
+    killed_at = len(run.statuses())   # progress is latched: earlier statuses are history
+    wait_for(lambda: 'waiting for simulators' in run.statuses()[killed_at:], 60,
              "'waiting for simulators' on the progress topic\n" + optimiser.output())
     time.sleep(1.5 * OUTAGE_TIMEOUT)   # down for longer than the service timeout
     assert optimiser.alive() and run.pareto is None
     run.simulator(0)                   # a restarted simulator under the same name
     assert run.wait_done().tolist() == expected.tolist()
-    statuses = run.statuses()
+    statuses = run.statuses()[killed_at:]
     assert statuses.index('waiting for simulators') < len(statuses) - 1 - statuses[::-1].index('running')
     assert 'waiting for simulators' in optimiser.output()
     assert 'no simulator answered' not in optimiser.output()   # no design given up as failed
