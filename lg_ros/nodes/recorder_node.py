@@ -61,7 +61,7 @@ class RecorderNode(Node):
             ('flush_interval', 1.0),            # [s] chunk flush period: SIGKILL loses at most this
             ('drain_idle', 0.5),                # [s] on stop: drain until quiet this long
             ('drain_timeout', 30.0),            # [s] on stop: drain at most this long
-            ('min_free_mb', 100.0),             # [MiB] refuse to start with less free disk
+            ('min_free_mb', 100.0),             # [MiB] less free disk: refuse to start, or stop
         ])
         p = {name: self.get_parameter(name).value for name in (
             'run_name', 'bags_dir', 'output_dir', 'topics', 'include_hidden',
@@ -79,6 +79,8 @@ class RecorderNode(Node):
         self.skipped: set[str] = set()
         self.counts: dict[str, int] = {}
         self.last_receive = time.monotonic()
+        self.finished = False   # True ends the spin (lg_ros.nodes.runner), with exit_code
+        self.exit_code = 0
         # Wall-clock timers: with use_sim_time the ROS clock stands still until /clock starts.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(float(p['discovery_period']), self.discover, clock=steady)
@@ -145,7 +147,11 @@ class RecorderNode(Node):
             if self.writer is None:
                 return
             log_time = stamp_ns(data) if stamped else self.get_clock().now().nanoseconds
-            self.writer.write(connection, log_time, data)
+            try:
+                self.writer.write(connection, log_time, data)
+            except OSError as exc:
+                self._write_failed(exc)
+                return
             self.counts[topic] += 1
             self.last_receive = time.monotonic()
 
@@ -158,12 +164,44 @@ class RecorderNode(Node):
         self.get_logger().warning(f'not recording {topic}: {why}')
 
     def flush(self) -> None:
-        if self.writer is not None:
-            from lg_ros.bagtools import flush_writer
+        """Hand the pending chunk to the OS; close the bag first if the disk runs low, so it
+        ends whole instead of cut off mid-record when the disk is full."""
+        if self.writer is None:
+            return
+        from lg_ros.bagtools import flush_writer
+        try:
+            check_free_space(self.path, self.min_free_bytes)
+        except ConfigError as exc:
+            self._stop_recording(str(exc))
+            return
+        try:
             flush_writer(self.writer)
+        except OSError as exc:
+            self._write_failed(exc)
+
+    def _stop_recording(self, why: str) -> None:
+        writer, self.writer = self.writer, None
+        try:
+            writer.close()
+        except OSError as exc:
+            self._write_failed(exc)
+            return
+        self.get_logger().error(f'recording stopped: {why}. {self.path} is closed and readable '
+                                f'({sum(self.counts.values())} messages)')
+        self.finished, self.exit_code = True, 1
+
+    def _write_failed(self, exc: OSError) -> None:
+        """A write the OS refused (disk full, quota, I/O error): stop, keep what is on disk."""
+        self.writer = None   # closing would write again; the file stays as the OS left it
+        self.get_logger().error(
+            f'cannot write {self.path}: {exc.strerror or exc}; recording stopped. Everything '
+            f'up to the last flush is on disk: `lg bag repair {self.path}` makes it readable')
+        self.finished, self.exit_code = True, 1
 
     def on_shutdown(self, executor) -> None:
         """Take what is still queued (until quiet for drain_idle), then close the bag."""
+        if self.writer is None:   # stopped already, and said why
+            return
         deadline = time.monotonic() + self.drain_timeout
         self.last_receive = time.monotonic()
         while (time.monotonic() - self.last_receive < self.drain_idle

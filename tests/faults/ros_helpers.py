@@ -37,14 +37,16 @@ def ros_env(domain_id: int) -> dict[str, str]:
 class NodeProcess:
     """One node process started by a test; stopped by SIGINT or killed by SIGKILL, by pid."""
 
-    def __init__(self, module: str, args: list[str], env: dict[str, str], log: Path) -> None:
-        """`module` is a dotted module name, or the path of a script (a test harness)."""
+    def __init__(self, module: str, args: list[str], env: dict[str, str], log: Path,
+                 preexec_fn=None) -> None:
+        """`module` is a dotted module name, or the path of a script (a test harness);
+        `preexec_fn` runs in the child before it starts (resource limits)."""
         self.module, self.log_path = module, log
         self._log = log.open('wb')
         target = [module] if module.endswith('.py') else ['-m', module]
         self.proc = subprocess.Popen([sys.executable, *target, *args], env=env, cwd=REPO,
                                      stdout=self._log, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+                                     start_new_session=True, preexec_fn=preexec_fn)
         self.pid = self.proc.pid
 
     def alive(self) -> bool:

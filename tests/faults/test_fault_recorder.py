@@ -1,10 +1,15 @@
-"""The recorder's faults: SIGKILL mid-drop (repair recovers every flushed message), and a
-bag directory it cannot write (a clear error before anything is recorded)."""
+"""The recorder's faults: SIGKILL mid-drop (repair recovers every flushed message), a bag
+directory it cannot write (a clear error before anything is recorded), and the disk
+running out mid-recording (a clean stop while there is room, a repairable bag when the
+OS refuses a write)."""
 from __future__ import annotations
 
 import itertools
+import os
+import resource
 import shutil
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -123,3 +128,98 @@ def test_disk_full_is_refused_before_recording(tmp_path: Path) -> None:
     assert recorder.proc.wait(timeout=60) == 2
     assert 'MiB free' in recorder.output() and 'Traceback' not in recorder.output()
     assert not (tmp_path / 'bag').exists()
+
+
+def stream_gear_states(domain: int, recorder: NodeProcess, limit: int,
+                       during=lambda sent: None) -> int:
+    """Publish GearStates numbered 0, 1, ... to the recorder until it exits; return the count."""
+    from lg_interfaces.msg import GearState
+
+    from lg_ros.nodes.qos import series_qos
+    with rclpy_context(domain) as (context, executor):
+        import rclpy
+        node = rclpy.create_node('disk_filler', context=context)
+        executor.add_node(node)
+        pub = node.create_publisher(GearState, '/landing_gear/gear_state', series_qos())
+        wait_for(lambda: pub.get_subscription_count() >= 1, 60,
+                 'the recorder to subscribe\n' + recorder.output())
+        sent = 0
+        while recorder.alive() and sent < limit:
+            msg = GearState(drop_id=sent, nodal_displacement=[1e-3 * sent] * 8)
+            msg.header.stamp.sec = sent
+            pub.publish(msg)
+            sent += 1
+            during(sent)
+            if sent % 200 == 0:
+                time.sleep(0.02)   # ~10k msg/s: the recorder keeps up, the test stays short
+        wait_for(lambda: not recorder.alive(), 60, 'the recorder to stop\n' + recorder.output())
+        node.destroy_node()
+    return sent
+
+
+def recorded_drop_ids(bag: Path) -> list[int]:
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag]) as reader:
+        return [reader.deserialize(raw, conn.msgtype).drop_id
+                for conn, _, raw in reader.messages() if conn.topic == '/landing_gear/gear_state']
+
+
+def test_disk_running_low_mid_recording_closes_the_bag_whole(tmp_path: Path) -> None:
+    """Free space falls under min_free_mb while recording: the recorder closes the bag, which
+    reads without repair, and exits 1 saying why."""
+    free_mib = shutil.disk_usage(tmp_path).free / 2**20
+    if free_mib < 2048:
+        pytest.skip(f'needs 2 GiB free to take 600 MiB of it away, has {free_mib:.0f} MiB')
+    domain = private_domain_id(offset=next(_domains))
+    bag = tmp_path / 'bag'
+    recorder = NodeProcess('lg_ros.nodes.recorder_node',
+                           ['--ros-args', '-p', f'output_dir:={bag}',
+                            '-p', f'flush_interval:={FLUSH_INTERVAL}',
+                            '-p', f'min_free_mb:={free_mib - 300:.1f}'],
+                           ros_env(domain), tmp_path / 'recorder.log')
+    filler = tmp_path / 'filler'
+
+    def fill_the_disk(sent: int) -> None:
+        if sent == 2000:   # well into the recording: 600 MiB of the 300 MiB margin go
+            with filler.open('wb') as f:
+                os.posix_fallocate(f.fileno(), 0, 600 * 2**20)
+
+    try:
+        sent = stream_gear_states(domain, recorder, 200_000, fill_the_disk)
+    finally:
+        recorder.stop()
+        filler.unlink(missing_ok=True)
+    log = recorder.output()
+    assert recorder.proc.returncode == 1, log
+    assert 'recording stopped: only' in log and 'is closed and readable' in log, log
+    assert 'Traceback' not in log
+    assert (bag / 'metadata.yaml').is_file()
+    ids = recorded_drop_ids(bag)
+    assert 0 < len(ids) < sent and ids == list(range(len(ids)))   # a prefix, no gaps
+
+
+def test_a_write_the_os_refuses_stops_the_recorder_and_the_bag_repairs(tmp_path: Path) -> None:
+    """RLIMIT_FSIZE makes the recorder's writes past 4 MiB fail (EFBIG), as a full disk
+    fails them (ENOSPC): one clear error, exit 1, and `lg bag repair` recovers a gapless
+    prefix of what was sent."""
+    limit = 4 * 2**20
+    domain = private_domain_id(offset=next(_domains))
+    bag = tmp_path / 'bag'
+    recorder = NodeProcess(
+        'lg_ros.nodes.recorder_node',
+        ['--ros-args', '-p', f'output_dir:={bag}', '-p', f'flush_interval:={FLUSH_INTERVAL}'],
+        ros_env(domain), tmp_path / 'recorder.log',
+        preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit)))
+    try:
+        sent = stream_gear_states(domain, recorder, 200_000)
+    finally:
+        recorder.stop()
+    log = recorder.output()
+    assert recorder.proc.returncode == 1, log
+    errors = [line for line in log.splitlines() if '[ERROR]' in line]
+    assert len(errors) == 1 and 'File too large' in errors[0], log
+    assert f'lg bag repair {bag}' in errors[0] and 'Traceback' not in log
+    assert not (bag / 'metadata.yaml').exists()
+    assert lg(['bag', 'repair', str(bag)]) == 0
+    ids = recorded_drop_ids(bag)
+    assert 0 < len(ids) < sent and ids == list(range(len(ids)))
