@@ -134,13 +134,17 @@ def pipeline_run(installed, tmp_path_factory):
 
     Returns a PipelineRun with at least `.bag_dir` and `.result` (the Optimise result).
     """
+    return run_quick_pipeline('e2e', tmp_path_factory.mktemp('bags'))
+
+
+def run_quick_pipeline(run_name: str, bags: Path, **options):
+    """`lg pipeline` on the quick SCM config, with the installed executables importing lg_ros
+    from the source tree: the code under test, the same as this process compares the bag
+    with (and one numba cache for both)."""
     from lg_ros.cli.pipeline import PipelineOptions, run_pipeline
-    bags = tmp_path_factory.mktemp('bags')
     options = PipelineOptions.from_config(
-        REPO / 'config' / 'pipeline.yaml', run_name='e2e', bags_dir=bags,
-        scm_config=REPO / 'tests' / 'ros' / 'scm_quick.yaml', progress=False)
-    # The installed executables, importing lg_ros from the source tree: the code under
-    # test, the same as this process compares the bag with (and one numba cache for both).
+        REPO / 'config' / 'pipeline.yaml', run_name=run_name, bags_dir=bags,
+        scm_config=REPO / 'tests' / 'ros' / 'scm_quick.yaml', progress=False, **options)
     saved = os.environ.get('PYTHONPATH')
     os.environ['PYTHONPATH'] = node_env()['PYTHONPATH']
     try:
