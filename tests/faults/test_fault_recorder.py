@@ -53,8 +53,11 @@ def test_recorder_killed_mid_drop_then_repaired(tmp_path: Path) -> None:
     domain = private_domain_id(offset=next(_domains))
     env = ros_env(domain)
     bag = tmp_path / 'killed_bag'
+    # Paced at real time, a drop takes 5 s to publish, so the kill lands inside drop 2
+    # (unpaced, a quiet machine publishes all of it before the test sees it on disk).
     sim = NodeProcess('lg_ros.nodes.simulator_node',
-                      ['--ros-args', '-p', 'min_subscribers:=1'], env, tmp_path / 'sim.log')
+                      ['--ros-args', '-p', 'min_subscribers:=1', '-p', 'real_time_factor:=1.0'],
+                      env, tmp_path / 'sim.log')
     recorder = NodeProcess('lg_ros.nodes.recorder_node',
                            ['--ros-args', '-p', f'output_dir:={bag}',
                             '-p', f'flush_interval:={FLUSH_INTERVAL}'], env,

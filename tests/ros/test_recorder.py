@@ -48,11 +48,14 @@ def test_sigint_mid_drop_leaves_a_valid_bag(start_node, ros, tmp_path):
     caller = threading.Thread(target=lambda: replies.append(
         ros.call(run_drop, RunDrop.Request(publish=True), timeout=120)), daemon=True)
     caller.start()
-    # In real time a drop takes 5 s to publish: interrupt the recorder within it.
+    # In real time a drop takes 5 s to publish: interrupt the recorder 1 s into it. (Not
+    # after N samples seen here: this process's Python executor may lag the stream by
+    # seconds, the recorder's does not.)
     deadline = time.monotonic() + 120
-    while len(seen) < 500:
+    while not seen:
         assert time.monotonic() < deadline, recorder.output()
         time.sleep(0.01)
+    time.sleep(1.0)
     assert recorder.stop() == 0, recorder.output()
     counts = open_with_both_readers(bag_dir)
     assert 0 < counts['/landing_gear/gear_state'] < 5001, counts
