@@ -16,4 +16,5 @@
     service_timeout: 300.0      # [s] per request, then its designs are re-sent
     retries: 3                  # re-sends of a design before it is reported failed
     wait_log_period: 5.0        # [s] between 'waiting for simulators' log lines
+    startup_grace: 10.0         # [s] the first batch waits this long for every listed simulator
     publish_drops: true         # full drops of both baselines and every knee design

@@ -69,7 +69,7 @@ class ServiceEvaluator:
                  allocate_ids: Callable[[int], Sequence[int]] | None = None,
                  on_status: Callable[[str], None] | None = None,
                  cancelled: Callable[[], bool] = lambda: False, callback_group=None,
-                 discover_namespace: str = '') -> None:
+                 discover_namespace: str = '', startup_grace: float = 10.0) -> None:
         from lg_interfaces.srv import EvaluateDesigns
         if not services and not discover_namespace:
             raise LgError('no evaluate services given')
@@ -93,6 +93,9 @@ class ServiceEvaluator:
         self._wake = threading.Condition()
         self.shares: dict[str, int] = {s.service: 0 for s in self.simulators}
         self.resent = 0
+        # The first batch (a whole level's cell centres) would go to whichever simulator
+        # answered first: wait up to startup_grace s for every named one to answer.
+        self._startup_until = time.monotonic() + max(0.0, float(startup_grace))
 
     # GearProblem calls this exactly like lg_ros.model.evaluate_designs.
     def __call__(self, params, designs, model: str = 'flexible',
@@ -152,7 +155,8 @@ class ServiceEvaluator:
 
     def _wait_for_simulators(self) -> list[Simulator]:
         started, last_log = time.monotonic(), -math.inf
-        while not (live := self._live()):
+        while not (live := self._live()) or (len(live) < len(self.simulators)
+                                             and time.monotonic() < self._startup_until):
             if self._cancelled():
                 raise EvaluationCancelled('cancelled while waiting for simulators')
             now = time.monotonic()
@@ -161,12 +165,14 @@ class ServiceEvaluator:
                 if math.isinf(last_log):
                     self._on_status('waiting for simulators')
                 self._log.warning(f'waiting for simulators ({now - started:.0f} s): '
-                                  + ', '.join(s.service for s in self.simulators))
+                                  + ', '.join(s.service for s in self.simulators
+                                              if s not in live))
                 last_log = now
             time.sleep(0.05)
         if not math.isinf(last_log):
             self._log.info('simulators up: ' + ', '.join(s.service for s in live))
             self._on_status('running')
+        self._startup_until = -math.inf   # only the first batch waits for stragglers
         return live
 
     # -- requests -----------------------------------------------------------------------

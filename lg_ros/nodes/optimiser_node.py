@@ -82,12 +82,13 @@ class OptimiserNode(Node):
             ('service_timeout', 300.0),    # [s] for one request, before it is re-sent
             ('retries', 3),                # re-sends of a design before it is reported failed
             ('wait_log_period', 5.0),      # [s] between 'waiting for simulators' log lines
+            ('startup_grace', 10.0),       # [s] the first batch waits this long for every simulator
             ('publish_drops', True),       # full drops of the baselines and knee designs
         ])
         p = {name: self.get_parameter(name).value for name in (
             'scm_config', 'gear_config', 'run_name', 'bags_dir', 'state_dir', 'checkpoint', 'autostart',
             'evaluate_services', 'evaluate_namespace', 'run_drop_service', 'request_size', 'service_timeout',
-            'retries', 'wait_log_period', 'publish_drops')}
+            'retries', 'wait_log_period', 'startup_grace', 'publish_drops')}
         self.settings = p
         self.run_name = p['run_name'] or default_run_name()
         # Not inside the bag directory: the recorder never reuses a bag, and a restart under
@@ -111,7 +112,7 @@ class OptimiserNode(Node):
             retries=p['retries'], log_period=p['wait_log_period'],
             allocate_ids=self.drop_ids.take, on_status=self._on_status,
             cancelled=self._cancelled, callback_group=self.group,
-            discover_namespace=p['evaluate_namespace'])
+            discover_namespace=p['evaluate_namespace'], startup_grace=p['startup_grace'])
         self.run_drop_client = self.create_client(RunDrop, run_drop, callback_group=self.group)
         self.progress_pub = self.create_publisher(ScmProgress, 'scm/progress', progress_qos())
         self.pareto_pub = self.create_publisher(ParetoSet, 'scm/pareto', latched_qos())

@@ -19,7 +19,6 @@ import pytest
 from ros_helpers import NodeProcess, private_domain_id, rclpy_context, ros_env, wait_for
 
 QUICK_SCM = 'divisions: 4\nlevels: 0\nfd_scheme: forward\n'
-FIRST_BATCH = 4 ** 4   # the cell centres
 OUTAGE_TIMEOUT = 6.0   # [s] service_timeout in the all-simulators-down test
 pytestmark = pytest.mark.timeout(300)
 _domains = itertools.count(1)
@@ -202,10 +201,10 @@ def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
     first = run.optimiser([0])
     # The state lives beside the bag, not in it: the recorder never reuses a bag directory.
     checkpoint = run.tmp / 'bags' / 'fault.state' / 'scm_checkpoint.npz'
-    # Killed in the second batch: the first one (and the baseline) has been answered and
-    # checkpointed, the second is in flight.
-    wait_for(lambda: run.drop_results >= 1 + FIRST_BATCH + 20 and checkpoint.exists(), 150,
-             'the second batch\n' + first.output())
+    # Killed as soon as the first batch is checkpointed: the second is in flight. (The file
+    # is the trigger, not DropResults counted here, which this process may take in seconds
+    # behind the stream, after the run has ended.)
+    wait_for(checkpoint.exists, 150, 'the first checkpoint\n' + first.output(), poll=0.01)
     first.kill()
     from lg_ros.scm.checkpoint import load as _  # noqa: F401  (the format the node wrote)
     with np.load(checkpoint) as saved:
@@ -223,6 +222,8 @@ def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
     # kill fell in the last batch, so everything simulated after the restart is that batch.
     assert resumed == saved_designs and resumed + here == total and again == here > 0
     # The resumed run counts like an undisturbed one: evaluations climb to the same total.
+    # (Its progress may still be queued behind DropResults in this process: wait for 'done'.)
+    wait_for(lambda: 'done' in run.statuses()[resumed_from:], 60, "the resumed run's 'done'")
     after = [e for _, status, e in run.progress[resumed_from:] if status == 'running']
     assert after == sorted(after) and max(after) == total
     assert re.search(rf'Pareto set: \d+ points, \d+ knee; {total} evaluations, \d+ cache hits',
@@ -244,6 +245,7 @@ def test_all_simulators_down_the_optimiser_waits_and_carries_on(run) -> None:
     assert optimiser.alive() and run.pareto is None
     run.simulator(0)                   # a restarted simulator under the same name
     assert run.wait_done().tolist() == expected.tolist()
+    wait_for(lambda: 'done' in run.statuses()[killed_at:], 60, "the run's 'done'")
     statuses = run.statuses()[killed_at:]
     assert statuses.index('waiting for simulators') < len(statuses) - 1 - statuses[::-1].index('running')
     assert 'waiting for simulators' in optimiser.output()
