@@ -45,7 +45,10 @@ class PipelineOptions:
 
     @classmethod
     def from_config(cls, path: str | Path, **overrides: Any) -> 'PipelineOptions':
-        """Options from config/pipeline.yaml; relative paths are relative to that file."""
+        """Options from config/pipeline.yaml; relative paths are relative to that file.
+
+        An `scm_config` override (`--scm`) replaces the file's inline `scm` settings
+        instead of being overridden by them; an `scm` override replaces them too."""
         path = Path(path)
         try:
             doc = yaml.safe_load(path.read_text()) or {}
@@ -76,6 +79,8 @@ class PipelineOptions:
         for key in ('bags_dir', 'gear_config', 'scm_config'):
             if key in overrides:
                 overrides[key] = Path(overrides[key]).resolve()
+        if overrides.get('scm_config') is not None and 'scm' not in overrides:
+            overrides['scm'] = {}
         options = replace(options, **overrides)
         if options.simulators < 1:
             raise ConfigError(f'simulators must be >= 1, got {options.simulators}')
@@ -128,8 +133,6 @@ def run(args: argparse.Namespace) -> int:
         bags_dir=args.bags_dir, resume_from=args.resume_from, simulators=args.simulators,
         scm_config=args.scm,
         gear_config=args.gear, progress=not args.no_progress)
-    if args.scm is not None:
-        options = replace(options, scm={})
     outcome = run_pipeline(options)
     print(knee_table(outcome.result))
     print(f'bag: {outcome.bag_dir.resolve()}')
