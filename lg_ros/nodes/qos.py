@@ -15,34 +15,32 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 SERIES_DEPTH = 20_000   # [messages] four 5 s drops at 1 kHz
 
 
+def _reliable(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    """Reliable, KEEP_LAST `depth` (at least 1): every lg_ros topic but the recording."""
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
+                      reliability=ReliabilityPolicy.RELIABLE, durability=durability)
+
+
 def series_qos(depth: int = SERIES_DEPTH) -> QoSProfile:
     """Gear time series and DropResults: reliable, volatile, deep history."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+    return _reliable(depth, DurabilityPolicy.VOLATILE)
 
 
 def latched_qos() -> QoSProfile:
     """The last value for late joiners (Pareto set, run config): transient-local."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return _reliable(1, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def progress_qos(depth: int = 1000) -> QoSProfile:
     """SCM progress: reliable and transient-local with a deep history, so a monitor or a
     recorder that joins late (or a restarted optimiser's first messages, sent before
     discovery completes) still sees the run's progress from its start."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return _reliable(depth, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def clock_qos() -> QoSProfile:
     """/clock as rclpy's time source subscribes to it (reliable is compatible with both)."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+    return _reliable(10, DurabilityPolicy.VOLATILE)
 
 
 def recording_qos(offered: list[QoSProfile]) -> QoSProfile:
@@ -66,9 +64,7 @@ def service_qos(depth: int = 1000) -> QoSProfile:
     """Evaluate/run_drop requests and responses: reliable, and deep enough to queue every
     request an optimiser has outstanding at one simulator. The ROS default (KEEP_LAST 10)
     silently drops the oldest requests when more than 10 wait, so they are never answered."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=max(1, int(depth)),
-                      reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+    return _reliable(depth, DurabilityPolicy.VOLATILE)
 
 
 def to_rosbags_qos(profile: QoSProfile):
