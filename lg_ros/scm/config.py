@@ -14,6 +14,7 @@ from typing import Any
 import yaml
 
 from lg_ros.errors import ConfigError
+from lg_ros.scm.polish import MAX_EXPLORE
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,7 @@ class ScmConfig:
     polish_tolerance: float = 1e-4           # stop a start at ||v|| below this
     polish_budget: int = 0                   # its evaluations; 0 = as many as the levels'
     polish_fd_step: float = 0.01             # its difference step, in last-grid cell widths
+    polish_explore: float = 0.3              # its share for global exploration (0 = none)
     knee_c: float = 100.0                    # knee set: Delta = ||r_max - r_min|| / c
     knee_k: int = 15                         # knee set: at least k points
     model: str = 'flexible'                  # 'flexible' or 'two_mass' (conventional)
@@ -49,7 +51,7 @@ class ScmConfig:
                     max_expansions=self.max_expansions, prune=self.prune,
                     polish=self.polish, polish_iterations=self.polish_iterations,
                     polish_tolerance=self.polish_tolerance, polish_budget=self.polish_budget,
-                    polish_fd_step=self.polish_fd_step)
+                    polish_fd_step=self.polish_fd_step, polish_explore=self.polish_explore)
 
     def replace(self, **changes: Any) -> 'ScmConfig':
         return dataclasses.replace(self, **changes)
@@ -58,8 +60,9 @@ class ScmConfig:
 _POSITIVE = {'subdivide', 'fd_step', 'armijo_beta', 'batch_size', 'knee_c', 'knee_k',
              'gas_volume', 'polish_fd_step'}
 _NON_NEGATIVE = {'levels', 'max_expansions', 'polish_iterations', 'polish_tolerance',
-                 'polish_budget'}
+                 'polish_budget', 'polish_explore'}
 _BELOW_ONE = {'polish_fd_step'}     # a difference step must stay inside the cell
+_AT_MOST = {'polish_explore': MAX_EXPLORE}
 # The gear names mirror lg_ros.model (MODELS, TIRE_MODELS); lg_ros.scm must not import it,
 # and tests/scm/test_gear_problem.py checks that the two lists agree.
 _CHOICES = {'fd_scheme': ('central', 'forward'), 'prune': ('none', 'cell', 'centre'),
@@ -99,6 +102,8 @@ def _check(name: str, value: Any, where: str) -> Any:
         raise ConfigError(f'{where}: {name} must be >= 0, got {value!r}')
     if name in _BELOW_ONE and not value < 1:
         raise ConfigError(f'{where}: {name} must be < 1, got {value!r}')
+    if name in _AT_MOST and value > _AT_MOST[name]:
+        raise ConfigError(f'{where}: {name} must be <= {_AT_MOST[name]}, got {value!r}')
     if name in _CHOICES and value not in _CHOICES[name]:
         raise ConfigError(f'{where}: {name} must be one of {", ".join(_CHOICES[name])}, '
                           f'got {value!r}')

@@ -29,7 +29,7 @@ from lg_ros.scm import checkpoint as ckpt
 from lg_ros.scm.cells import SINK, CellGrid
 from lg_ros.scm.mapping import MapSettings, map_cells
 from lg_ros.scm.pareto import dominated_by, non_dominated
-from lg_ros.scm.polish import AUTO_SHARE, PolishSettings, PolishStats
+from lg_ros.scm.polish import AUTO_SHARE, MAX_EXPLORE, PolishSettings, PolishStats
 from lg_ros.scm.polish import polish as polish_front
 from lg_ros.scm.problem import EvaluationCache, Problem
 from lg_ros.scm.unravel import PERIODIC, SINK_KIND, TRANSIENT, unravel
@@ -124,7 +124,8 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
              polish_iterations: int = PolishSettings.iterations,
              polish_tolerance: float = PolishSettings.tolerance,
              polish_budget: int = PolishSettings.budget,
-             polish_fd_step: float = PolishSettings.fd_step) -> ScmResult:
+             polish_fd_step: float = PolishSettings.fd_step,
+             polish_explore: float = PolishSettings.explore) -> ScmResult:
     """Pareto set of `problem` by Simple Cell Mapping with subdivision.
 
     divisions: cells per dimension of the coarse grid (int, or one per dimension).
@@ -149,6 +150,8 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     polish_tolerance: a start stops when ||v|| (normalised coordinates) falls below this.
     polish_budget: evaluations the polish may spend; 0 = as many as the cell levels spent.
     polish_fd_step: its difference step, in cell widths of the last grid.
+    polish_explore: share of the polish's budget for global exploration of the box
+        (lg_ros.scm.explore), 0 to 0.4; 0 = none.
     """
     lower = np.asarray(problem.lower, dtype=float).ravel()
     upper = np.asarray(problem.upper, dtype=float).ravel()
@@ -167,14 +170,16 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     if not fd_step > 0 or fd_scheme not in ('central', 'forward') or not armijo_beta > 0:
         raise ValueError("need fd_step > 0, armijo_beta > 0 and fd_scheme 'central'|'forward'")
     if polish_iterations < 0 or polish_budget < 0 or not polish_tolerance >= 0 \
-            or not 0 < polish_fd_step < 1:
+            or not 0 < polish_fd_step < 1 or not 0 <= polish_explore <= MAX_EXPLORE:
         raise ValueError('need polish_iterations >= 0, polish_budget >= 0, '
-                         'polish_tolerance >= 0 and 0 < polish_fd_step < 1')
+                         'polish_tolerance >= 0, 0 < polish_fd_step < 1 and '
+                         f'0 <= polish_explore <= {MAX_EXPLORE}')
     settings = MapSettings(fd_step=float(fd_step), fd_scheme=fd_scheme,
                            armijo_beta=float(armijo_beta))
     polishing = PolishSettings(iterations=int(polish_iterations),
                                tolerance=float(polish_tolerance), budget=int(polish_budget),
-                               fd_step=float(polish_fd_step), armijo_beta=float(armijo_beta))
+                               fd_step=float(polish_fd_step), armijo_beta=float(armijo_beta),
+                               explore=float(polish_explore))
     key = ckpt.fingerprint(problem, divisions=divisions, levels=int(levels),
                            subdivide=int(subdivide), fd_step=float(fd_step),
                            fd_scheme=fd_scheme, armijo_beta=float(armijo_beta),

@@ -13,18 +13,26 @@ evaluation budget is spent.
 
 Budget: the starts' descents may spend half of it (START_SHARE). Without enough for every
 start (about 4 steps each), the starts are a subset spread over the front (farthest-point
-order in range-normalised objectives, from the point of lowest first objective). Then the
-front's ends are extended: from the point best in each objective, that objective alone is
-descended (the cell set can miss the ends, a cell there mapping out of the set). Budget
-left goes to filling the front: new starts at the design midpoints of the longest gaps
-between neighbouring front points (in normalised objectives), round after round, until
-the budget is spent, no gap is longer than `GAP_FLOOR` or the front holds more than
-MAX_FILL_FRONT points. A midpoint that no point found
-so far dominates is kept as it is (between two points of a Pareto set it usually lies on
-it, for one evaluation); a dominated one is off the set and is polished like a start.
+order in range-normalised objectives, from the point of lowest first objective).
+
+Then exploration (`explore`, a share of the budget; lg_ros.scm.explore): a quasi-random
+sample of the whole box and crossover of front designs, for better regions smaller than a
+cell that neither the cell set nor local descent from it reaches (an objective that jumps
+with the design). The designs it adds to the front are off the Pareto set in general, so
+they descend like starts.
+
+Then the front's ends are extended: from the point best in each objective, that objective
+alone is descended (the cell set can miss the ends, a cell there mapping out of the set).
+Budget left goes to filling the front: new starts at the design midpoints of the longest
+gaps between neighbouring front points (in normalised objectives), round after round,
+until the budget is spent, no gap is longer than `GAP_FLOOR` or the front holds more than
+MAX_FILL_FRONT points. A midpoint that no point found so far dominates is kept as it is
+(between two points of a Pareto set it usually lies on it, for one evaluation); a
+dominated one is off the set and is polished like a start.
 
 The automatic budget (AUTO_SHARE) is as many evaluations as the cell levels spent: the
-polish stops earlier once every start has stopped and the gaps are closed.
+polish stops earlier once every start has stopped and the gaps are closed (but the
+exploration's share is always spent).
 
 Everything goes through the run's evaluation cache in whole batches, in an order fixed by
 the inputs, so a polished run is deterministic and resumes exactly from a checkpoint.
@@ -39,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lg_ros.scm.descent import projected_descent
+from lg_ros.scm.explore import explore
 from lg_ros.scm.pareto import dominated_by, non_dominated
 
 GAP_FLOOR = 1e-3          # gaps shorter than this (normalised objectives) are not filled
@@ -55,17 +64,20 @@ class PolishSettings:
     tolerance: float = 1e-4       # ||v|| (normalised design units) below which a start stops
     budget: int = 0               # evaluations; 0 = automatic (AUTO_SHARE of the mapping's)
     fd_step: float = 0.01         # forward-difference step, in cell widths of the last grid
+    explore: float = 0.3          # share of the budget for global exploration (0 = none)
     armijo_beta: float = 1e-4
 
 
 AUTO_SHARE = 1.0          # automatic budget: this share of the cell levels' evaluations
 START_SHARE = 0.5         # the starts' descents spend at most this share of the budget
+MAX_EXPLORE = 0.4         # the starts may take half: some budget stays for the rest
 
 
 @dataclass(frozen=True)
 class PolishStats:
     starts: int           # cell centres polished
     fill_starts: int      # starts added between neighbouring front points
+    explored: int         # designs asked for by the global exploration
     steps: int            # accepted descent steps, all starts together
     converged: int        # starts stopped by ||v|| < tolerance
     evaluations: int      # distinct designs first evaluated by the polish
@@ -124,6 +136,10 @@ class _Evaluator:
         self.seen_x, self.seen_f = [X[keep]], [F[keep]]
         return X[keep], F[keep]
 
+    def front_x(self) -> np.ndarray:
+        """The front's designs in normalised coordinates."""
+        return (self.front()[0] - self.lower) / self.span
+
 
 def polish(cell_x: np.ndarray, cell_f: np.ndarray, cache, lower: np.ndarray,
            upper: np.ndarray, h: np.ndarray, settings: PolishSettings, budget: int,
@@ -143,21 +159,51 @@ def polish(cell_x: np.ndarray, cell_f: np.ndarray, cache, lower: np.ndarray,
     evaluate.phase = int(START_SHARE * evaluate.total)
     _descend(walk, evaluate, h, settings)
     evaluate.phase = evaluate.total
-    steps, converged, fills = walk.steps, walk.converged, 0
+    steps, converged = walk.steps, walk.converged
+    before = set(_row_keys(evaluate.front()[0]))
+    explored = explore(evaluate, dim, min(int(settings.explore * evaluate.total),
+                                          evaluate.total - evaluate.spent))
     X_all, F_all = evaluate.front()
-    for j in range(F_all.shape[1]):     # the ends: each objective's best point, descended
+    # the exploration's designs that joined the front are off the Pareto set in general
+    new = np.array([key not in before for key in _row_keys(X_all)], bool)
+    walk = _Walk((X_all[new] - lower) / evaluate.span, F_all[new], np.ones(int(new.sum()), bool))
+    _descend(walk, evaluate, h, settings)
+    steps += _extend_ends(evaluate, h, settings) + walk.steps
+    fills, fill_steps, fill_converged = _fill(evaluate, h, settings)
+    steps += fill_steps
+    converged += walk.converged + fill_converged
+    X_all, F_all = evaluate.front()
+    stats = PolishStats(starts=n_starts, fill_starts=fills, explored=explored, steps=steps,
+                        converged=converged, evaluations=evaluate.spent, budget=evaluate.total,
+                        wall_time=time.perf_counter() - started)
+    return X_all, F_all, stats
+
+
+def _extend_ends(evaluate: _Evaluator, h: np.ndarray, settings: PolishSettings) -> int:
+    """Descend each objective alone from the front's point best in it; returns the steps."""
+    steps = 0
+    X_all, F_all = evaluate.front()
+    for j in range(F_all.shape[1]):
         end = int(np.lexsort((*F_all[:, ::-1].T, F_all[:, j]))[0])
-        walk = _Walk(((X_all[end] - lower) / evaluate.span)[None], F_all[end][None].copy(),
-                     np.ones(1, bool))
+        walk = _Walk(((X_all[end] - evaluate.lower) / evaluate.span)[None],
+                     F_all[end][None].copy(), np.ones(1, bool))
         _descend(walk, evaluate, h, settings, objective=j)
         steps += walk.steps
+    return steps
+
+
+def _fill(evaluate: _Evaluator, h: np.ndarray, settings: PolishSettings
+          ) -> tuple[int, int, int]:
+    """Fill the front's gaps up to the current phase's limit; returns the midpoints
+    evaluated, the descent steps and the converged starts."""
+    fills = steps = converged = 0
     for _ in range(_MAX_FILL_ROUNDS):
-        if evaluate.spent >= evaluate.total:
+        if evaluate.spent >= min(evaluate.total, evaluate.phase):
             break
         X_all, F_all = evaluate.front()
         if len(F_all) > MAX_FILL_FRONT:
             break
-        mids = _gap_midpoints(X_all, F_all, lower, evaluate.span)
+        mids = _gap_midpoints(X_all, F_all, evaluate.lower, evaluate.span)
         mids = mids[:evaluate.fits(mids)]
         if not len(mids):
             break
@@ -169,11 +215,7 @@ def polish(cell_x: np.ndarray, cell_f: np.ndarray, cache, lower: np.ndarray,
         walk = _Walk(mids[off], F[off], np.ones(int(off.sum()), bool))
         _descend(walk, evaluate, h, settings)
         steps, converged = steps + walk.steps, converged + walk.converged
-    X_all, F_all = evaluate.front()
-    stats = PolishStats(starts=n_starts, fill_starts=fills, steps=steps, converged=converged,
-                        evaluations=evaluate.spent, budget=evaluate.total,
-                        wall_time=time.perf_counter() - started)
-    return X_all, F_all, stats
+    return fills, steps, converged
 
 
 def _descend(walk: _Walk, evaluate: _Evaluator, h: np.ndarray, settings: PolishSettings,
@@ -301,6 +343,11 @@ def _gap_midpoints(X: np.ndarray, F: np.ndarray, lower: np.ndarray,
     x = (X - lower) / span
     mids = 0.5 * (x[pairs_arr[order, 0]] + x[pairs_arr[order, 1]])
     return mids[_unique_rows(mids, np.arange(len(mids)))]
+
+
+def _row_keys(X: np.ndarray) -> list[bytes]:
+    """One bytes key per row of X (exact float64 identity, as the cache's)."""
+    return [row.tobytes() for row in np.ascontiguousarray(X, dtype=np.float64)]
 
 
 def _unique_rows(X: np.ndarray, rows: np.ndarray) -> np.ndarray:

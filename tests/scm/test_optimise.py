@@ -12,6 +12,7 @@ import pytest
 
 from lg_ros.errors import ConfigError
 from lg_ros.scm import PERIODIC, SINK, non_dominated, optimise
+from lg_ros.scm.pareto import dominated_by
 
 from support import TESTS, child_pythonpath
 from support.scm_problems import TwoPoints
@@ -260,9 +261,42 @@ def test_polish_refines_the_cell_set_within_its_budget():
         return np.linalg.norm(d - np.outer(d @ u, u), axis=1)
     near, far = off_segment(on.pareto_x), off_segment(off.cell_x)
     assert np.median(near) < np.median(far) / 3 and near.max() <= far.max()
-    assert len(on.pareto_x) > 5 * len(off.cell_x)
+    assert len(on.pareto_x) > 2 * len(off.cell_x)
+    # descent alone: no budget goes to exploring, more of it to filling the front
+    local = optimise(TwoPoints(), 10, levels=1, polish_explore=0.0)
+    assert local.polish.explored == 0 < on.polish.explored
+    assert off_segment(local.pareto_x).max() <= far.max()
+    assert len(local.pareto_x) > 5 * len(off.cell_x)
     assert np.all((on.pareto_x >= 0) & (on.pareto_x <= 1))
     small = optimise(TwoPoints(), 10, levels=1, polish_budget=100)
     assert small.polish.evaluations <= 100 == small.polish.budget
     with pytest.raises(ValueError, match='polish'):
         optimise(TwoPoints(), 10, polish_fd_step=1.5)
+    with pytest.raises(ValueError, match='polish_explore'):
+        optimise(TwoPoints(), 10, polish_explore=0.5)
+
+
+class HiddenWell:
+    """ZDT1-like, f1 = x1, f2 = g (1 - sqrt(x1)), with g = 1 + x2 except in a band of x2
+    narrower than a cell (no cell centre of a 30-cell grid inside) where g = 0.5: the
+    Pareto set is the band, which the cell map cannot see and descent cannot reach."""
+
+    lower, upper = np.zeros(2), np.ones(2)
+    band = (0.625, 0.645)
+
+    def evaluate(self, X):
+        inside = (X[:, 1] > self.band[0]) & (X[:, 1] < self.band[1])
+        g = np.where(inside, 0.5, 1.0 + X[:, 1])
+        return np.c_[X[:, 0], g * (1.0 - np.sqrt(X[:, 0]))], np.ones(len(X), bool)
+
+
+def test_exploration_finds_a_better_region_smaller_than_a_cell():
+    well = HiddenWell()
+    local = optimise(well, 10, levels=1, polish_explore=0.0)
+    explored = optimise(well, 10, levels=1)
+    in_band = lambda X: (X[:, 1] > well.band[0]) & (X[:, 1] < well.band[1])  # noqa: E731
+    assert not in_band(local.pareto_x).any()      # the cells and descent stay at x2 = 0
+    found = explored.pareto_f[in_band(explored.pareto_x)]
+    assert len(found) >= 3                        # ... exploration lands in the band
+    assert dominated_by(found, local.pareto_f).any()   # ... and beats part of that front
+    assert explored.n_evaluations == local.n_evaluations     # for the same budget
