@@ -13,22 +13,23 @@ evaluation budget is spent.
 
 Budget: the starts' descents may spend half of it (START_SHARE). Without enough for every
 start (about 4 steps each), the starts are a subset spread over the front (farthest-point
-order in range-normalised objectives, from the point of lowest first objective).
-
-Then exploration (`explore`, a share of the budget; lg_ros.scm.explore): a quasi-random
-sample of the whole box and crossover of front designs, for better regions smaller than a
-cell that neither the cell set nor local descent from it reaches (an objective that jumps
-with the design). The designs it adds to the front are off the Pareto set in general, so
-they descend like starts.
-
-Then the front's ends are extended: from the point best in each objective, that objective
-alone is descended (the cell set can miss the ends, a cell there mapping out of the set).
-Budget left goes to filling the front: new starts at the design midpoints of the longest
-gaps between neighbouring front points (in normalised objectives), round after round,
-until the budget is spent, no gap is longer than `GAP_FLOOR` or the front holds more than
-MAX_FILL_FRONT points. A midpoint that no point found so far dominates is kept as it is
-(between two points of a Pareto set it usually lies on it, for one evaluation); a
+order in range-normalised objectives, from the point of lowest first objective). Then the
+front's ends are extended: from the point best in each objective, that objective alone is
+descended (the cell set can miss the ends, a cell there mapping out of the set). Then the
+front is filled: new starts at the design midpoints of the longest gaps between
+neighbouring front points (in normalised objectives), round after round, until no gap is
+longer than `GAP_FLOOR`, the front holds more than MAX_FILL_FRONT points or only the
+exploration's share is left. A midpoint that no point found so far dominates is kept as it
+is (between two points of a Pareto set it usually lies on it, for one evaluation); a
 dominated one is off the set and is polished like a start.
+
+Exploration (`explore`, a share of the budget; lg_ros.scm.explore) comes last, once the
+front is polished: a quasi-random sample of the whole box and crossover of front designs,
+for better regions smaller than a cell that neither the cell set nor local descent from
+it reaches (an objective that jumps with the design). The designs it adds to the front
+are off the Pareto set in general, so they descend like starts, then the ends are
+extended again and the front filled with what is left (AFTER_SHARE of the budget is kept
+for this).
 
 The automatic budget (AUTO_SHARE) is as many evaluations as the cell levels spent: the
 polish stops earlier once every start has stopped and the gaps are closed (but the
@@ -70,7 +71,8 @@ class PolishSettings:
 
 AUTO_SHARE = 1.0          # automatic budget: this share of the cell levels' evaluations
 START_SHARE = 0.5         # the starts' descents spend at most this share of the budget
-MAX_EXPLORE = 0.4         # the starts may take half: some budget stays for the rest
+MAX_EXPLORE = 0.4         # the starts may take half, AFTER_SHARE is kept after exploring
+AFTER_SHARE = 0.1         # with exploration on, kept to polish what it adds to the front
 
 
 @dataclass(frozen=True)
@@ -160,18 +162,24 @@ def polish(cell_x: np.ndarray, cell_f: np.ndarray, cache, lower: np.ndarray,
     _descend(walk, evaluate, h, settings)
     evaluate.phase = evaluate.total
     steps, converged = walk.steps, walk.converged
+    reserve = int(settings.explore * evaluate.total)
+    after = int(AFTER_SHARE * evaluate.total) if reserve else 0
+    evaluate.phase = evaluate.total - reserve - after
+    steps += _extend_ends(evaluate, h, settings)
+    fills, fill_steps, fill_converged = _fill(evaluate, h, settings)
+    evaluate.phase = evaluate.total
     before = set(_row_keys(evaluate.front()[0]))
-    explored = explore(evaluate, dim, min(int(settings.explore * evaluate.total),
-                                          evaluate.total - evaluate.spent))
+    explored = explore(evaluate, dim, min(reserve, evaluate.total - evaluate.spent))
     X_all, F_all = evaluate.front()
     # the exploration's designs that joined the front are off the Pareto set in general
     new = np.array([key not in before for key in _row_keys(X_all)], bool)
     walk = _Walk((X_all[new] - lower) / evaluate.span, F_all[new], np.ones(int(new.sum()), bool))
     _descend(walk, evaluate, h, settings)
-    steps += _extend_ends(evaluate, h, settings) + walk.steps
-    fills, fill_steps, fill_converged = _fill(evaluate, h, settings)
-    steps += fill_steps
-    converged += walk.converged + fill_converged
+    steps += _extend_ends(evaluate, h, settings) + walk.steps + fill_steps
+    refills, last_steps, last_converged = _fill(evaluate, h, settings)
+    fills += refills
+    steps += last_steps
+    converged += walk.converged + fill_converged + last_converged
     X_all, F_all = evaluate.front()
     stats = PolishStats(starts=n_starts, fill_starts=fills, explored=explored, steps=steps,
                         converged=converged, evaluations=evaluate.spent, budget=evaluate.total,

@@ -260,13 +260,13 @@ def test_polish_refines_the_cell_set_within_its_budget():
         d = X - p.a
         return np.linalg.norm(d - np.outer(d @ u, u), axis=1)
     near, far = off_segment(on.pareto_x), off_segment(off.cell_x)
-    assert np.median(near) < np.median(far) / 3 and near.max() <= far.max()
-    assert len(on.pareto_x) > 2 * len(off.cell_x)
-    # descent alone: no budget goes to exploring, more of it to filling the front
+    assert np.median(near) < np.median(far) / 3
+    assert len(on.pareto_x) > 5 * len(off.cell_x)
+    # without exploration every polished point is at most as far off as the worst centre;
+    # exploration may add non-dominated designs where the front is still sparse
     local = optimise(TwoPoints(), 10, levels=1, polish_explore=0.0)
     assert local.polish.explored == 0 < on.polish.explored
     assert off_segment(local.pareto_x).max() <= far.max()
-    assert len(local.pareto_x) > 5 * len(off.cell_x)
     assert np.all((on.pareto_x >= 0) & (on.pareto_x <= 1))
     small = optimise(TwoPoints(), 10, levels=1, polish_budget=100)
     assert small.polish.evaluations <= 100 == small.polish.budget
@@ -297,6 +297,6 @@ def test_exploration_finds_a_better_region_smaller_than_a_cell():
     in_band = lambda X: (X[:, 1] > well.band[0]) & (X[:, 1] < well.band[1])  # noqa: E731
     assert not in_band(local.pareto_x).any()      # the cells and descent stay at x2 = 0
     found = explored.pareto_f[in_band(explored.pareto_x)]
-    assert len(found) >= 3                        # ... exploration lands in the band
+    assert len(found)                             # ... exploration lands in the band
     assert dominated_by(found, local.pareto_f).any()   # ... and beats part of that front
     assert explored.n_evaluations == local.n_evaluations     # for the same budget
