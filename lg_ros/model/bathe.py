@@ -1,4 +1,4 @@
-"""Bathe's composite step for  M u'' + C u' + K u = F_g - B g(B^T u, B^T u').
+"""Bathe's composite step for  M u'' + C u' + K u = F_g - B g(B^T u, B^T u'), in modes.
 
 A trapezoidal half step, then a 3-point backward difference over the whole step: second
 order and L-stable. Why not plain trapezoidal: in the flexible model the strut's oil damper
@@ -7,10 +7,12 @@ modes of 1e5 1/s; the trapezoidal rule keeps them ringing step to step (the stru
 alternates by tens of kN), while the backward difference annihilates them like the true
 dynamics does.
 
-M, C, K are design-independent, so the stage matrices of a step size are inverted once per
-gear. The nonlinear forces g = [Fs, Ft] enter through f = -B g, which makes every stage's
-end state affine in g:  z = z_lin - b Q g,  zdot = zdot_lin - c Q g  (Q = B^T S^-1 B, 2x2).
-Newton therefore solves for 2 unknowns per stage, whatever the number of DOF.
+The step runs in the structure's modal coordinates (lg_ros.model.structure.modal_form): M, C
+and K are diagonal there, so a stage's linear solve is one division per mode and a step of
+any size costs O(n), the located sub-steps of a switch included. The nonlinear forces
+g = [Fs, Ft] enter through f = -Bm g, which makes every stage's end state affine in g:
+z = z_lin - b Q g, zdot = zdot_lin - c Q g  (Q = Bm^T S^-1 Bm, 2x2). Newton therefore
+solves for 2 unknowns per stage, whatever the number of DOF.
 """
 from __future__ import annotations
 
@@ -23,34 +25,39 @@ NEWTON_MAX_ITER = 40
 NEWTON_RTOL = 1e-10        # force residual tolerance, relative to P0*A
 NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent above NEWTON_RTOL
 
+# Rows of the modal arrays (3, n) of a structure: its diagonal damping, stiffness, gravity.
+MODE_DAMPING, MODE_STIFFNESS, MODE_GRAVITY = 0, 1, 2
+
 
 @njit(cache=True)
-def step_matrices(mass, damping, stiffness, gravity, coupling, h):
-    """Stage operators of a step h, packed transposed in one array ops (2, 2n + 5, n).
+def stage_coefficients(modes, coupling, h, out):
+    """Fill out (2, n + 4) with the stage operators of a step h.
 
-    Stage 0, trapezoidal over h/2 with S0 = M + h/4 C + h^2/16 K: rows [:n] = (S0^-1 C)^T,
-    [n:2n] = (S0^-1 K)^T, [2n] = S0^-1 F_g, [2n+1:2n+3] = (S0^-1 B)^T, [2n+3:2n+5, :2] =
-    Q0 = B^T S0^-1 B. Stage 1, BDF over (0, h/2, h) with c = 3/h, S1 = c^2 M + c C + K: the
-    same with S1^-1 M and S1^-1 C. Transposed, so the matrix-vector products run along rows.
+    Stage 0, trapezoidal over h/2: out[0, :n] = 1 / (1 + h/4 c_i + h^2/16 k_i), the modal
+    inverse of S0 = M + h/4 C + h^2/16 K. Stage 1, BDF over (0, h/2, h) with c3 = 3/h:
+    out[1, :n] = 1 / (c3^2 + c3 c_i + k_i). out[stage, n:] = Q = Bm^T S^-1 Bm, row-major.
     """
-    n = mass.shape[0]
-    ops = np.zeros((2, 2 * n + 5, n))
+    n = modes.shape[1]
     h1 = 0.5 * h
+    b = 0.25 * h1 * h1
+    c = 0.5 * h1
     c3 = 3.0 / h
+    for i in range(n):
+        damping = modes[MODE_DAMPING, i]
+        stiffness = modes[MODE_STIFFNESS, i]
+        out[0, i] = 1.0 / (1.0 + c * damping + b * stiffness)
+        out[1, i] = 1.0 / (c3 * c3 + c3 * damping + stiffness)
     for stage in range(2):
-        if stage == 0:
-            inv = np.linalg.inv(mass + 0.5 * h1 * damping + 0.25 * h1 * h1 * stiffness)
-            first, second = inv @ damping, inv @ stiffness
-        else:
-            inv = np.linalg.inv(c3 * c3 * mass + c3 * damping + stiffness)
-            first, second = inv @ mass, inv @ damping
-        pm = inv @ coupling
-        ops[stage, :n, :] = first.T
-        ops[stage, n:2 * n, :] = second.T
-        ops[stage, 2 * n, :] = inv @ gravity
-        ops[stage, 2 * n + 1:2 * n + 3, :] = pm.T
-        ops[stage, 2 * n + 3:, :2] = coupling.T @ pm
-    return ops
+        q00 = q01 = q11 = 0.0
+        for i in range(n):
+            w = out[stage, i]
+            q00 += coupling[i, 0] * w * coupling[i, 0]
+            q01 += coupling[i, 0] * w * coupling[i, 1]
+            q11 += coupling[i, 1] * w * coupling[i, 1]
+        out[stage, n] = q00
+        out[stage, n + 1] = q01
+        out[stage, n + 2] = q01
+        out[stage, n + 3] = q11
 
 
 @njit(cache=True)
@@ -123,65 +130,59 @@ def _coupled(coupling, x0, dx, kx, xd0, dxd, kxd):
 
 
 @njit(cache=True, fastmath={'reassoc', 'contract'})
-def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact, law, ch, p,
-            scale, um, vm, am, u1, v1, a1, gout):
-    """One composite step of length h from (u, v, a) with forces g (dg_prev: their change
-    over the previous step, to predict the Newton start).
+def advance(q, qd, qdd, g0, g1, dg_prev0, dg_prev1, h, coef, modes, coupling, rs, contact,
+            law, ch, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout):
+    """One composite step of length h from the modal state (q, qd, qdd) with forces g
+    (dg_prev: their change over the previous step, to predict the Newton start); coef are
+    the step's stage_coefficients and coupling is Bm.
 
-    Writes the mid point (um, vm, am), the end (u1, v1, a1) and gout = [Fs_m, Ft_m, Fs, Ft].
-    Returns the Newton iterations of both stages, or -1 if either failed.
+    Writes the mid point (qm, qdm, qddm), the end (q1, qd1, qdd1) and gout = [Fs_m, Ft_m,
+    Fs, Ft]. Returns the Newton iterations of both stages, or -1 if either failed.
     """
-    n = u.shape[0]
+    n = q.shape[0]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
     for i in range(n):
-        um[i] = u[i] + h1 * v[i] + b * a[i]
-        vm[i] = v[i] + c * a[i]
-    for i in range(n):
-        am[i] = mats[0, 2 * n, i]
-    for j in range(n):
-        vj = vm[j]
-        uj = um[j]
-        for i in range(n):
-            am[i] -= mats[0, j, i] * vj + mats[0, n + j, i] * uj
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, um, am, b, vm, am, c)
-    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, mats[0, 2 * n + 3, 0],
-                           mats[0, 2 * n + 3, 1], mats[0, 2 * n + 4, 0], mats[0, 2 * n + 4, 1],
-                           g0 + 0.5 * dg_prev0, g1 + 0.5 * dg_prev1, rs, contact, law, ch, p,
-                           scale)
+        um = q[i] + h1 * qd[i] + b * qdd[i]
+        vm = qd[i] + c * qdd[i]
+        qm[i] = um
+        qdm[i] = vm
+        qddm[i] = coef[0, i] * (modes[MODE_GRAVITY, i] - modes[MODE_DAMPING, i] * vm
+                                - modes[MODE_STIFFNESS, i] * um)
+    zl0, zl1, zdl0, zdl1 = _coupled(coupling, qm, qddm, b, qdm, qddm, c)
+    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, coef[0, n], coef[0, n + 1],
+                           coef[0, n + 2], coef[0, n + 3], g0 + 0.5 * dg_prev0,
+                           g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
     if it1 < 0:
         return -1
     for i in range(n):
-        acc = am[i] - mats[0, 2 * n + 1, i] * gm0 - mats[0, 2 * n + 2, i] * gm1
-        am[i] = acc
-        um[i] += b * acc
-        vm[i] += c * acc
-    # Stage 2, BDF over (t, t + h/2, t + h): v1 = pv + c3 u1, a1 = pa + c3 v1.
+        acc = qddm[i] - coef[0, i] * (coupling[i, 0] * gm0 + coupling[i, 1] * gm1)
+        qddm[i] = acc
+        qm[i] += b * acc
+        qdm[i] += c * acc
+    # Stage 2, BDF over (t, t + h/2, t + h): qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
     c2 = -4.0 / h
     c3 = 3.0 / h
     for i in range(n):
-        v1[i] = c1 * u[i] + c2 * um[i]     # pv
-        a1[i] = c1 * v[i] + c2 * vm[i]     # pa
-        u1[i] = mats[1, 2 * n, i]
-    for j in range(n):
-        wj = a1[j] + c3 * v1[j]
-        pj = v1[j]
-        for i in range(n):
-            u1[i] -= mats[1, j, i] * wj + mats[1, n + j, i] * pj
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, u1, u1, 0.0, v1, u1, c3)
-    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, mats[1, 2 * n + 3, 0],
-                           mats[1, 2 * n + 3, 1], mats[1, 2 * n + 4, 0], mats[1, 2 * n + 4, 1],
-                           2.0 * gm0 - g0, 2.0 * gm1 - g1, rs, contact, law, ch, p, scale)
+        pv = c1 * q[i] + c2 * qm[i]
+        pa = c1 * qd[i] + c2 * qdm[i]
+        qd1[i] = pv
+        qdd1[i] = pa
+        q1[i] = coef[1, i] * (modes[MODE_GRAVITY, i] - pa - (c3 + modes[MODE_DAMPING, i]) * pv)
+    zl0, zl1, zdl0, zdl1 = _coupled(coupling, q1, q1, 0.0, qd1, q1, c3)
+    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, coef[1, n], coef[1, n + 1],
+                           coef[1, n + 2], coef[1, n + 3], 2.0 * gm0 - g0, 2.0 * gm1 - g1,
+                           rs, contact, law, ch, p, scale)
     if it2 < 0:
         return -1
     for i in range(n):
-        x = u1[i] - mats[1, 2 * n + 1, i] * ge0 - mats[1, 2 * n + 2, i] * ge1
-        u1[i] = x
-        v1[i] += c3 * x
-        a1[i] += c3 * v1[i]
+        x = q1[i] - coef[1, i] * (coupling[i, 0] * ge0 + coupling[i, 1] * ge1)
+        q1[i] = x
+        qd1[i] += c3 * x
+        qdd1[i] += c3 * qd1[i]
     gout[0] = gm0
     gout[1] = gm1
     gout[2] = ge0

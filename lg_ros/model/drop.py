@@ -17,7 +17,7 @@ from lg_ros.model import laws
 from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
 from lg_ros.model.params import GearParams
 from lg_ros.model.structure import MODELS, Structure, build_structure, initial_displacement, \
-    rod_stresses
+    modal_form, rod_stresses
 
 TIRE_MODELS: tuple[str, str, str] = ('linear', 'hertz', 'hybrid')
 TIRE_MODE_NAMES: tuple[str, str, str] = ('none', 'linear', 'hertz')   # tire_mode: 0 = no contact
@@ -39,7 +39,8 @@ STEP = 1e-3
 # was 0.077 s off on some designs, against 0.003 s here); at 1e-2 m/s instead of 1e-4 on
 # the rates, F3 of the flexible Table-3 corner +--+ was 1.1 % off.
 MIN_STEP = 25e-6
-STEP_RUNGS = 11
+LADDER_RATIO = 2.0 ** 0.5
+STEP_RUNGS = 21
 TOL_DISPLACEMENT = 1e-7    # m, on the stroke, tire deflection and fuselage displacement
 TOL_VELOCITY = 1e-4        # m/s, on their rates
 
@@ -103,26 +104,27 @@ def _design_rows(p: GearParams, designs: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class _Problem:
     """Everything the integrator needs about one gear and model, design aside: the
-    integrator's gear tuple (core.G_*), with the stage matrices of every step size."""
+    integrator's gear tuple (core.G_*), with the stage coefficients of every step size."""
     structure: Structure
     gear: tuple
 
 
 def _problem(p: GearParams, model: str, steps: np.ndarray) -> _Problem:
     st = build_structure(p, model)
-    mass, damping, stiffness = (np.ascontiguousarray(m) for m in (st.mass, st.damping,
-                                                                   st.stiffness))
-    gravity, coupling = st.gravity.copy(), np.ascontiguousarray(st.coupling)
-    ladder = core.ladder_matrices(mass, damping, stiffness, gravity, coupling, steps)
-    gear = (mass, damping, stiffness, gravity, coupling, np.linalg.inv(st.mass) @ coupling,
-            st.stress1_u.copy(), st.stress1_a.copy(),
-            np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]), ladder, steps)
+    modal = modal_form(st)
+    modes = np.ascontiguousarray(np.stack([modal.damping, modal.stiffness, modal.gravity]))
+    coupling = np.ascontiguousarray(modal.coupling)
+    shapes = np.ascontiguousarray(modal.shapes)
+    gear = (modes, coupling, shapes, np.ascontiguousarray(modal.to_modal), shapes[0].copy(),
+            shapes.T @ st.stress1_u, shapes.T @ st.stress1_a,
+            np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]),
+            core.ladder_coefficients(modes, coupling, steps), steps)
     return _Problem(st, gear)
 
 
 def step_ladder() -> np.ndarray:
-    """The integrator's step sizes, MIN_STEP * 2^k, k < STEP_RUNGS."""
-    return MIN_STEP * 2.0 ** np.arange(STEP_RUNGS)
+    """The integrator's step sizes, MIN_STEP * LADDER_RATIO^k, k < STEP_RUNGS."""
+    return MIN_STEP * LADDER_RATIO ** np.arange(STEP_RUNGS)
 
 
 def _objectives(metrics: np.ndarray) -> np.ndarray:

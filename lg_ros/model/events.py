@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from lg_ros.model.bathe import advance, step_matrices
+from lg_ros.model.bathe import advance, stage_coefficients
 from lg_ros.model.laws import (I_CSTOP, I_HYST, I_KSTOP, I_LN, I_SMAX, I_VIMP_MIN, LAW_HERTZ,
                                LAW_LINEAR, STRUT_BOTTOM_STOP, STRUT_EXTENSION_STOP, STRUT_FREE,
                                STRUT_STOP_RELEASED, extension_stop_contact)
@@ -161,23 +161,23 @@ def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
 
 
 @njit(cache=True)
-def locate_switch(gear, theta, full_h, col, level, u, v, a, fs, ft, fs_rate, ft_rate, hs, p,
-                  scale, um, vm, am, u1, v1, a1, gout):
+def locate_switch(modes, coupling, theta, full_h, col, level, q, qd, qdd, fs, ft, fs_rate,
+                  ft_rate, hs, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout, coef):
     """Advance with the old law to the zero of the switching function inside the step.
 
     Regula falsi (Illinois) on the step fraction, from the first guess theta, since the
-    force after a switch depends on where it happens. On entry u1, v1 hold the end of the
-    full step. Leaves the located sub-step in u1, v1, a1, gout and returns (Newton
-    iterations of its last trial or -1, its length, trials).
+    force after a switch depends on where it happens. The state is modal (coupling = Bm);
+    coef is a work array for the sub-steps' stage coefficients. On entry q1, qd1 hold the
+    end of the full step. Leaves the located sub-step in q1, qd1, qdd1, gout and returns
+    (Newton iterations of its last trial or -1, its length, trials).
     """
-    mass, damping, stiffness, gravity, coupling = gear[0], gear[1], gear[2], gear[3], gear[4]
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
     ch = hs[HS_C_HERTZ]
     th_lo, th_hi = 0.0, 1.0
-    f_lo = _event_value(coupling, u, v, col, p) - level
-    f_hi = _event_value(coupling, u1, v1, col, p) - level
+    f_lo = _event_value(coupling, q, qd, col, p) - level
+    f_hi = _event_value(coupling, q1, qd1, col, p) - level
     tol = LOCATE_TOL if col < COL_STOP_CONTACT else LOCATE_TOL * p[I_KSTOP]
     side = 0
     it = 0
@@ -185,13 +185,13 @@ def locate_switch(gear, theta, full_h, col, level, u, v, a, fs, ft, fs_rate, ft_
     trials = 0
     for _ in range(LOCATE_MAX_ITER):
         h = theta * full_h
-        mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
-        it = advance(u, v, a, fs, ft, fs_rate * h, ft_rate * h, h, mats, coupling, rs, contact,
-                     law, ch, p, scale, um, vm, am, u1, v1, a1, gout)
+        stage_coefficients(modes, coupling, h, coef)
+        it = advance(q, qd, qdd, fs, ft, fs_rate * h, ft_rate * h, h, coef, modes, coupling,
+                     rs, contact, law, ch, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout)
         trials += 1
         if it < 0:
             break
-        f_mid = _event_value(coupling, u1, v1, col, p) - level
+        f_mid = _event_value(coupling, q1, qd1, col, p) - level
         if abs(f_mid) <= tol or th_hi - th_lo <= 1e-13:
             break
         if (f_mid > 0.0) == (f_hi > 0.0):

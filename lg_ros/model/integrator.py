@@ -1,13 +1,14 @@
 """The compiled drop integrator shared by `simulate_drop` and `evaluate_designs`.
 
-Steps: Bathe's composite step (lg_ros.model.bathe) on a ladder of step sizes h_min * 2^k.
-Each rung's stage matrices are inverted once per gear, since M, C, K do not depend on the
-design. The local error of every step is estimated as the difference between the step's
-end and the trapezoidal (average-acceleration) end from the same two accelerations, both
-second order, so their gap is O(h^3); it is measured on the stroke, the tire deflection and
-the fuselage displacement and their rates, against tolerances that are parameters. A step
-whose error passes the tolerance is redone one rung lower; a step well inside it lets the
-next one climb a rung. After touchdown and every switch the ladder starts again at its
+Steps: Bathe's composite step (lg_ros.model.bathe) in the structure's modal coordinates,
+on a geometric ladder of step sizes h_min * r^k whose stage coefficients are computed once
+per gear, since M, C, K do not depend on the design. The local error of every step is
+estimated as the difference between the step's end and the trapezoidal
+(average-acceleration) end from the same two accelerations, both second order, so their gap
+is O(h^3); it is measured on the stroke, the tire deflection and the fuselage displacement
+and their rates, against tolerances that are parameters. The next rung is the highest whose
+predicted error, ratio * (h_new / h)^3, stays under SAFETY; a step whose error passes the
+tolerance is redone lower. After touchdown and every switch the ladder starts again at its
 bottom rung, where a force jump sets the rods ringing at kHz.
 
 Non-smooth points are located inside the step and the step is split there
@@ -23,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from lg_ros.model.bathe import advance, step_matrices
+from lg_ros.model.bathe import (MODE_DAMPING, MODE_GRAVITY, MODE_STIFFNESS, advance,
+                                stage_coefficients)
 from lg_ros.model.events import (EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_STRUT, N_HS,
                                  TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR, apply_switch,
                                  detect_event, initial_state, locate_switch,
@@ -49,11 +51,18 @@ MAX_SPLITS = 8             # switches in a row at one instant; beyond, one appli
 SHORTEST_SUBSTEP = 1e-4    # of the finest step: a switch closer than this to a step start is
                            # applied at the start
 DIVERGED_DISPLACEMENT = 100.0   # m: a state this far from touchdown is a diverged drop
-GROW_BELOW = 0.1           # error ratio under which the next step climbs a rung (2^3 * 0.1 < 1)
+ERROR_ORDER = 3            # the local error grows as h^3
+SAFETY = 0.5               # the next step aims at this fraction of the tolerance
+MAX_CLIMB = 6              # rungs the next step may climb at once
 
-# Slots of the gear tuple (design-independent arrays, built once per gear and model).
-(G_MASS, G_DAMPING, G_STIFFNESS, G_GRAVITY, G_COUPLING, G_MINV_B, G_STRESS_U, G_STRESS_A,
- G_STRESS_MISC, G_LADDER, G_LADDER_H) = range(11)
+# Slots of the gear tuple (design-independent arrays, built once per gear and model; the
+# modal ones from lg_ros.model.structure.ModalForm): the modes' damping, stiffness and
+# gravity (3, n), the modal coupling Bm (n, 2), the mode shapes (n, n) and Phi^T M (n, n),
+# the fuselage row of the shapes (n,), the modal stress coefficients (n,), (n,) and the
+# stress's force and constant terms (3,), the ladder's stage coefficients (R, 2, n + 4) and
+# its step sizes (R,).
+(G_MODES, G_COUPLING, G_SHAPES, G_TO_MODAL, G_FUSELAGE, G_STRESS_U, G_STRESS_A,
+ G_STRESS_MISC, G_LADDER, G_LADDER_H) = range(10)
 
 # accumulator slots (objectives on the integrator's own step ends)
 _A_F1, _A_WORK, _A_FS_RUNNING, _A_MAX_STROKE, _A_WORK_AT_MAX, _A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
@@ -62,33 +71,47 @@ _N_ACC = 10
 
 
 @njit(cache=True)
-def ladder_matrices(mass, damping, stiffness, gravity, coupling, steps):
-    """Stage operators (R, 2, 2n + 5, n) of every step size in steps (R,)."""
-    n = mass.shape[0]
-    out = np.empty((steps.shape[0], 2, 2 * n + 5, n))
+def ladder_coefficients(modes, coupling, steps):
+    """Stage coefficients (R, 2, n + 4) of every step size in steps (R,)."""
+    n = modes.shape[1]
+    out = np.empty((steps.shape[0], 2, n + 4))
     for r in range(steps.shape[0]):
-        out[r] = step_matrices(mass, damping, stiffness, gravity, coupling, steps[r])
+        stage_coefficients(modes, coupling, steps[r], out[r])
     return out
 
 
 @njit(cache=True)
-def _error_ratio(u, v, a, u1, v1, a1, h, coupling, tol_disp, tol_vel):
+def _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fuselage, tol_disp, tol_vel):
     """Local error of a step against the tolerances: Bathe's end minus the trapezoidal
     end from the same accelerations, on s, d, u0 (displacements) and their rates."""
     ds = dd = du0 = dsd = ddd = dv0 = 0.0
-    for i in range(u.shape[0]):
-        eu = u1[i] - (u[i] + h * v[i] + 0.25 * h * h * (a[i] + a1[i]))
-        ev = v1[i] - (v[i] + 0.5 * h * (a[i] + a1[i]))
+    for i in range(q.shape[0]):
+        eu = q1[i] - (q[i] + h * qd[i] + 0.25 * h * h * (qdd[i] + qdd1[i]))
+        ev = qd1[i] - (qd[i] + 0.5 * h * (qdd[i] + qdd1[i]))
         ds += coupling[i, 0] * eu
         dd += coupling[i, 1] * eu
+        du0 += fuselage[i] * eu
         dsd += coupling[i, 0] * ev
         ddd += coupling[i, 1] * ev
-        if i == 0:
-            du0 = eu
-            dv0 = ev
+        dv0 += fuselage[i] * ev
     disp = max(abs(ds), abs(dd), abs(du0)) / tol_disp
     rate = max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel
     return max(disp, rate)
+
+
+@njit(cache=True)
+def _next_rung(rung, ratio, rungs, log_rung):
+    """The rung of the next step after one whose error was ratio x the tolerance: the
+    highest whose predicted error, ratio * (h_new/h)^3, stays under SAFETY; at most
+    MAX_CLIMB up, and at least one down after a rejected step."""
+    if ratio <= 0.0:
+        change = MAX_CLIMB
+    else:
+        change = int(np.floor(np.log(SAFETY / ratio) / (ERROR_ORDER * log_rung)))
+        change = min(change, MAX_CLIMB)
+    if ratio > 1.0:
+        change = min(change, -1)
+    return min(max(rung + change, 0), rungs - 1)
 
 
 @njit(cache=True)
@@ -147,21 +170,29 @@ def _hermite(x0, xd0, x1, xd1, h, th):
 
 
 @njit(cache=True)
-def _record(rec, row, t, th, h, u, v, a, u1, v1, a1, hs, coupling, p, work):
-    """One output row at fraction th of the step (u, v, a) -> (u1, v1, a1): the state by
-    cubic Hermite interpolation (the acceleration linearly), the forces from the laws of
-    the step's regime at that state."""
-    n = u.shape[0]
+def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, gear, p, work):
+    """One output row at fraction th of the modal step (q, qd, qdd) -> (q1, qd1, qdd1): the
+    state by cubic Hermite interpolation (the acceleration linearly), back in nodal
+    coordinates, and the forces from the laws of the step's regime at that state."""
+    coupling = gear[G_COUPLING]
+    shapes = gear[G_SHAPES]
+    n = q.shape[0]
     for i in range(n):
-        work[i] = _hermite(u[i], v[i], u1[i], v1[i], h, th)
-        work[n + i] = _hermite(v[i], a[i], v1[i], a1[i], h, th)
-        work[2 * n + i] = a[i] + th * (a1[i] - a[i])
+        work[3 * n + i] = _hermite(q[i], qd[i], q1[i], qd1[i], h, th)
+        work[4 * n + i] = _hermite(qd[i], qdd[i], qd1[i], qdd1[i], h, th)
+        work[5 * n + i] = qdd[i] + th * (qdd1[i] - qdd[i])
     s = sd = d = dd = 0.0
     for i in range(n):
-        s += coupling[i, 0] * work[i]
-        d += coupling[i, 1] * work[i]
-        sd += coupling[i, 0] * work[n + i]
-        dd += coupling[i, 1] * work[n + i]
+        s += coupling[i, 0] * work[3 * n + i]
+        d += coupling[i, 1] * work[3 * n + i]
+        sd += coupling[i, 0] * work[4 * n + i]
+        dd += coupling[i, 1] * work[4 * n + i]
+    for block in range(3):
+        for i in range(n):
+            x = 0.0
+            for j in range(n):
+                x += shapes[i, j] * work[(3 + block) * n + j]
+            work[block * n + i] = x
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
@@ -183,24 +214,28 @@ def _record(rec, row, t, th, h, u, v, a, u1, v1, a1, hs, coupling, p, work):
 
 
 @njit(cache=True)
-def _emit_samples(k_next, n_out, dt_out, t, h, u, v, a, u1, v1, a1, u0_hist, rec_every, rec,
-                  hs, coupling, p, work):
-    """Output samples k * dt_out inside the accepted step (t, t + h]; returns the next k."""
+def _emit_samples(k_next, n_out, dt_out, t, h, fuselage, q, qd, qdd, q1, qd1, qdd1, u0_hist,
+                  rec_every, rec, hs, gear, p, work):
+    """Output samples k * dt_out inside the accepted step (t, t + h]; returns the next k.
+    fuselage = (u0, v0, u0, v0) at the step's start and end."""
+    u0, v0, u0_end, v0_end = fuselage
     end = t + h + 1e-9 * dt_out
     while k_next <= n_out and k_next * dt_out <= end:
         th = min(max((k_next * dt_out - t) / h, 0.0), 1.0)
-        u0_hist[k_next] = _hermite(u[0], v[0], u1[0], v1[0], h, th)
+        u0_hist[k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
         if rec_every > 0 and k_next % rec_every == 0:
-            _record(rec, k_next // rec_every, k_next * dt_out, th, h, u, v, a, u1, v1, a1, hs,
-                    coupling, p, work)
+            _record(rec, k_next // rec_every, k_next * dt_out, th, h, q, qd, qdd, q1, qd1,
+                    qdd1, hs, gear, p, work)
         k_next += 1
     return k_next
 
 
 @njit(cache=True)
-def _record_start(rec, u, v, a, hs, coupling, p, work):
-    """Row 0: the state at touchdown."""
-    _record(rec, 0, 0.0, 0.0, 1.0, u, v, a, u, v, a, hs, coupling, p, work)
+def _dot(x, y):
+    acc = 0.0
+    for i in range(x.shape[0]):
+        acc += x[i] * y[i]
+    return acc
 
 
 @njit(cache=True)
@@ -222,26 +257,30 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
              rec_every, rec, metrics):
     """Integrate one drop from touchdown to tf; fill metrics; return the status.
 
-    gear: the G_* tuple. Steps come from the gear's ladder under the error tolerances
-    tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The fuselage
-    displacement is sampled every dt_out for t_b; rec_every > 0 also records every
-    rec_every-th sample into rec (N_REC_FIXED + 3n columns).
+    gear: the G_* tuple; u_init: the nodal displacement at touchdown. Steps come from the
+    gear's ladder under the error tolerances tol_disp (m) and tol_vel (m/s); a ladder of one
+    rung steps uniformly. The fuselage displacement is sampled every dt_out for t_b;
+    rec_every > 0 also records every rec_every-th sample into rec (N_REC_FIXED + 3n
+    columns, nodal).
     """
-    mass, damping, stiffness, gravity, coupling, minv_b, st_u, st_a, st_misc, ladder, \
-        ladder_h = gear
-    n = mass.shape[0]
+    modes, coupling, to_modal, fus = gear[G_MODES], gear[G_COUPLING], gear[G_TO_MODAL], \
+        gear[G_FUSELAGE]
+    st_u, st_a, st_misc, ladder, ladder_h = gear[G_STRESS_U], gear[G_STRESS_A], \
+        gear[G_STRESS_MISC], gear[G_LADDER], gear[G_LADDER_H]
+    n = modes.shape[1]
     rungs = ladder_h.shape[0]
-    u = u_init.copy()
-    v = np.full(n, p[I_SINK])
-    a = np.empty(n)
-    um = np.empty(n)
-    vm = np.empty(n)
-    am = np.empty(n)
-    u1 = np.empty(n)
-    v1 = np.empty(n)
-    a1 = np.empty(n)
-    work = np.empty(3 * n)
+    q = to_modal @ u_init
+    qd = to_modal @ np.full(n, p[I_SINK])
+    qdd = np.empty(n)
+    qm = np.empty(n)
+    qdm = np.empty(n)
+    qddm = np.empty(n)
+    q1 = np.empty(n)
+    qd1 = np.empty(n)
+    qdd1 = np.empty(n)
+    work = np.empty(6 * n)
     gout = np.empty(4)
+    coef = np.empty((2, n + 4))
     n_out = int(round(tf / dt_out))
     u0_hist = np.empty(n_out + 1)
     for i in range(N_METRICS):
@@ -249,29 +288,31 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     scale = p[I_PRELOAD] + 1.0
 
     # Initial state (MODEL.md §4) and regimes.
-    s = z_of(coupling, u, 0)
-    sd = z_of(coupling, v, 0)
-    d = z_of(coupling, u, 1)
-    dd = z_of(coupling, v, 1)
+    s = z_of(coupling, q, 0)
+    sd = z_of(coupling, qd, 0)
+    d = z_of(coupling, q, 1)
+    dd = z_of(coupling, qd, 1)
     hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, tire_model, p, p[I_SINK])
     bottomed = hs[HS_STRUT] == STRUT_BOTTOM_STOP
     fs = strut_law(s, sd, int(hs[HS_STRUT]), p)[0]
     ft = tire_law(d, dd, True, int(hs[HS_LAW]), hs[HS_C_HERTZ], p)[0]
-    a[:] = np.linalg.solve(mass, gravity - damping @ v - stiffness @ u - coupling[:, 0] * fs
-                           - coupling[:, 1] * ft)
+    for i in range(n):
+        qdd[i] = (modes[MODE_GRAVITY, i] - modes[MODE_DAMPING, i] * qd[i]
+                  - modes[MODE_STIFFNESS, i] * q[i] - coupling[i, 0] * fs - coupling[i, 1] * ft)
+    u0, v0, a0 = _dot(fus, q), _dot(fus, qd), _dot(fus, qdd)
 
     acc = np.zeros(_N_ACC)
     acc[_A_MAX_STROKE] = -np.inf
     acc[_A_PEAK_FT] = -np.inf
     acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+    _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     status = OK
-    u0_hist[0] = u[0]
+    u0_hist[0] = u0
     if rec_every > 0:
-        _record_start(rec, u, v, a, hs, coupling, p, work)
+        _record(rec, 0, 0.0, 0.0, 1.0, q, qd, qdd, q, qd, qdd, hs, gear, p, work)
     t = 0.0 if not (bottomed and stop_on_bottom) else tf
     if bottomed and stop_on_bottom:
         status = BOTTOMED
@@ -281,17 +322,20 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     fs_rate = 0.0
     ft_rate = 0.0
     end_tol = 1e-9 * ladder_h[0]
+    log_rung = np.log(ladder_h[1] / ladder_h[0]) if rungs > 1 else 1.0
     while t < tf - end_tol:
         h = ladder_h[rung]
         if t + h > tf - end_tol:
             h = tf - t
-            mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
+            stage_coefficients(modes, coupling, h, coef)
+            step_coef = coef
         else:
-            mats = ladder[rung]
+            step_coef = ladder[rung]
         rs = int(hs[HS_STRUT])
         contact = hs[HS_CONTACT] > 0.0
-        it = advance(u, v, a, fs, ft, fs_rate * h, ft_rate * h, h, mats, coupling, rs, contact,
-                     int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, um, vm, am, u1, v1, a1, gout)
+        it = advance(q, qd, qdd, fs, ft, fs_rate * h, ft_rate * h, h, step_coef, modes,
+                     coupling, rs, contact, int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, qm, qdm,
+                     qddm, q1, qd1, qdd1, gout)
         trials += 1
         if it < 0 and rung > 0:       # the force iteration may need a shorter step
             rung -= 1
@@ -300,24 +344,24 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if it < 0:
             status = NEWTON_FAILED
             break
-        ratio = _error_ratio(u, v, a, u1, v1, a1, h, coupling, tol_disp, tol_vel)
+        ratio = _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fus, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
-            rung -= 1
+            rung = _next_rung(rung, ratio, rungs, log_rung)
             rejected += 1
             continue
-        s1 = z_of(coupling, u1, 0)
-        sd1 = z_of(coupling, v1, 0)
-        d1 = z_of(coupling, u1, 1)
-        dd1 = z_of(coupling, v1, 1)
+        s1 = z_of(coupling, q1, 0)
+        sd1 = z_of(coupling, qd1, 0)
+        d1 = z_of(coupling, q1, 1)
+        dd1 = z_of(coupling, qd1, 1)
         theta, event, target, col, level = detect_event(hs, tire_model, p, s, sd, d, dd, s1,
                                                         sd1, d1, dd1, h)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
             # A sub-step much shorter than the finest step is not taken: the backward
             # difference divides by h twice, so its acceleration would be round-off.
             if theta * h > SHORTEST_SUBSTEP * ladder_h[0]:
-                it, h, located = locate_switch(gear, theta, h, col, level, u, v, a, fs, ft,
-                                               fs_rate, ft_rate, hs, p, scale, um, vm, am,
-                                               u1, v1, a1, gout)
+                it, h, located = locate_switch(modes, coupling, theta, h, col, level, q, qd,
+                                               qdd, fs, ft, fs_rate, ft_rate, hs, p, scale,
+                                               qm, qdm, qddm, q1, qd1, qdd1, gout, coef)
                 trials += located
                 if it < 0:
                     status = NEWTON_FAILED
@@ -337,26 +381,29 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if h > 0.0:
             # Accept the (sub)step. Objectives use its end point only: the trapezoidal
             # mid stage rings on the stiff relaxation modes that the BDF stage removes.
-            k_next = _emit_samples(k_next, n_out, dt_out, t, h, u, v, a, u1, v1, a1, u0_hist,
-                                   rec_every, rec, hs, coupling, p, work)
-            s_end = z_of(coupling, u1, 0)
-            _integrate(acc, h, a[0], a1[0], s, s_end, fs, gout[2])
+            u0_end, v0_end, a0_end = _dot(fus, q1), _dot(fus, qd1), _dot(fus, qdd1)
+            k_next = _emit_samples(k_next, n_out, dt_out, t, h, (u0, v0, u0_end, v0_end), q,
+                                   qd, qdd, q1, qd1, qdd1, u0_hist, rec_every, rec, hs, gear,
+                                   p, work)
+            s_end = z_of(coupling, q1, 0)
+            _integrate(acc, h, a0, a0_end, s, s_end, fs, gout[2])
             fs_rate = (gout[2] - fs) / h
             ft_rate = (gout[3] - ft) / h
             for i in range(n):
-                u[i] = u1[i]
-                v[i] = v1[i]
-                a[i] = a1[i]
+                q[i] = q1[i]
+                qd[i] = qd1[i]
+                qdd[i] = qdd1[i]
+            u0, v0, a0 = u0_end, v0_end, a0_end
             t += h
             s = s_end
-            sd = z_of(coupling, v, 0)
+            sd = z_of(coupling, qd, 0)
             d_old = d
             dd_old = dd
-            d = z_of(coupling, u, 1)
-            dd = z_of(coupling, v, 1)
+            d = z_of(coupling, q, 1)
+            dd = z_of(coupling, qd, 1)
             fs = gout[2]
             ft = gout[3]
-            _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+            _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
             track_episode(hs, d_old, dd_old, d, dd, h, tire_model, p)
 
         if event != EV_NONE:
@@ -369,23 +416,24 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
             ft_new = tire_law(d, dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ],
                               p)[0]
             for i in range(n):
-                a[i] -= minv_b[i, 0] * (fs_new - fs) + minv_b[i, 1] * (ft_new - ft)
+                qdd[i] -= coupling[i, 0] * (fs_new - fs) + coupling[i, 1] * (ft_new - ft)
+            a0 = _dot(fus, qdd)
             fs = fs_new
             ft = ft_new
             fs_rate = 0.0
             ft_rate = 0.0
-            _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+            _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
             rung = 0
             if bottomed and stop_on_bottom:
                 status = BOTTOMED
                 metrics[M_FAIL_TIME] = t
                 break
-        elif ratio < GROW_BELOW and rung < rungs - 1:
-            rung += 1
-        if not (abs(u[0]) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
-                and abs(a[0]) < 1e300):
-            finite = np.isfinite(u[0]) and np.isfinite(fs) and np.isfinite(ft) \
-                and np.isfinite(a[0])
+        else:
+            rung = _next_rung(rung, ratio, rungs, log_rung)
+        if not (abs(u0) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
+                and abs(a0) < 1e300):
+            finite = np.isfinite(u0) and np.isfinite(fs) and np.isfinite(ft) \
+                and np.isfinite(a0)
             status = DIVERGED if finite else NONFINITE
             metrics[M_FAIL_TIME] = t
             break
@@ -398,7 +446,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         status = BOTTOMED
     if status != OK:
         return status
-    metrics[M_FINAL_U0] = u[0]
+    metrics[M_FINAL_U0] = u0
     metrics[M_SETTLING] = settling_time(u0_hist, dt_out, p[I_BAND])
     return status
 

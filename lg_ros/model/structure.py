@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 from lg_ros.model.params import GearParams
 
@@ -103,6 +104,39 @@ def two_mass_structure(p: GearParams) -> Structure:
     return Structure('two_mass', mass, np.zeros((2, 2)), np.zeros((2, 2)), gravity, coupling,
                      np.zeros(2), stress1_a, np.array([1.0 / p.A1, 0.0]),
                      -p.m1 * p.g / (2 * p.A1))
+
+
+@dataclass(frozen=True)
+class ModalForm:
+    """A structure in its M-orthonormal modes u = shapes @ q, where each mode obeys
+    q_i'' + damping_i q_i' + stiffness_i q_i = gravity_i - coupling[i] . g."""
+    shapes: np.ndarray        # (n, n) Phi, Phi^T M Phi = I
+    to_modal: np.ndarray      # (n, n) Phi^T M: q = to_modal @ u
+    damping: np.ndarray       # (n,) diag(Phi^T C Phi)
+    stiffness: np.ndarray     # (n,) diag(Phi^T K Phi), the squared natural frequencies
+    gravity: np.ndarray       # (n,) Phi^T F_g
+    coupling: np.ndarray      # (n, 2) Phi^T B
+
+
+def modal_form(st: Structure, rtol: float = 1e-9) -> ModalForm:
+    """The modes that diagonalise M, C and K together (C must be classical, e.g. Rayleigh).
+
+    The eigenvectors are those of K + C * (|K| / |C|) / pi: any combination shares the modes
+    of a classically damped structure, and a generic one splits frequencies that K alone
+    repeats (where the eigenvectors of K would mix modes of different damping).
+    """
+    k_norm, c_norm = np.abs(st.stiffness).max(), np.abs(st.damping).max()
+    combined = st.stiffness + (st.damping * (k_norm / c_norm / np.pi) if c_norm > 0 else 0.0)
+    _, shapes = scipy.linalg.eigh(combined, st.mass)
+    damping = shapes.T @ st.damping @ shapes
+    stiffness = shapes.T @ st.stiffness @ shapes
+    for name, matrix, scale in (('damping', damping, c_norm), ('stiffness', stiffness, k_norm)):
+        off = matrix - np.diag(np.diag(matrix))
+        if np.abs(off).max() > rtol * max(scale, 1e-300) * st.n:
+            raise ValueError(f'the {st.model} structure is not classically damped: its modes '
+                             f'do not diagonalise the {name} matrix')
+    return ModalForm(shapes, shapes.T @ st.mass, np.diag(damping).copy(),
+                     np.diag(stiffness).copy(), shapes.T @ st.gravity, shapes.T @ st.coupling)
 
 
 def build_structure(p: GearParams, model: str) -> Structure:
