@@ -29,7 +29,7 @@ NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent above NEW
 MODE_DAMPING, MODE_STIFFNESS, MODE_GRAVITY = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def stage_coefficients(modes, coupling, h, out):
     """Fill out (2, n + 4) with the stage operators of a step h.
 
@@ -60,7 +60,7 @@ def stage_coefficients(modes, coupling, h, out):
         out[stage, n + 3] = q11
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contact, law, ch, p):
     w0 = q00 * g0 + q01 * g1
     w1 = q10 * g0 + q11 * g1
@@ -69,7 +69,7 @@ def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contac
     return g0 - fs, g1 - ft, fs_s * b + fs_sd * c, ft_d * b + ft_dd * c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, law, ch, p,
            scale):
     """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g.
@@ -114,7 +114,7 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
     return iterations, g0, g1
 
 
-@njit(cache=True, fastmath={'reassoc', 'contract'})
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _coupled(coupling, x0, dx, kx, xd0, dxd, kxd):
     """The strut and tire coordinates B^T x and their rates B^T xd of a stage's linear
     predictor, x = x0 + kx*dx and xd = xd0 + kxd*dxd: what the 2-unknown Newton solves on."""
@@ -129,7 +129,7 @@ def _coupled(coupling, x0, dx, kx, xd0, dxd, kxd):
     return zl0, zl1, zdl0, zdl1
 
 
-@njit(cache=True, fastmath={'reassoc', 'contract'})
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def advance(q, qd, qdd, g0, g1, dg_prev0, dg_prev1, h, coef, modes, coupling, rs, contact,
             law, ch, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout):
     """One composite step of length h from the modal state (q, qd, qdd) with forces g

@@ -40,7 +40,7 @@ LOCATE_MAX_ITER = 40       # regula falsi iterations to locate a switch
 LOCATE_TOL = 1e-12         # m: located when |s - level| or |d - level| is below this
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def z_of(coupling, x, col):
     """Column col of B^T x: the stroke (0) or the tire deflection (1) of state x."""
     acc = 0.0
@@ -49,20 +49,20 @@ def z_of(coupling, x, col):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def stop_branch(s, sd, p):
     """The extension-stop regime at (s, sd): pushing, or released (MODEL.md §3)."""
     return STRUT_EXTENSION_STOP if extension_stop_contact(s, sd, p) < 0.0 else STRUT_STOP_RELEASED
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def strut_regime(s, sd, p):
     if s <= 0.0:
         return stop_branch(s, sd, p)
     return STRUT_FREE if s <= p[I_SMAX] else STRUT_BOTTOM_STOP
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def initial_state(hs, d, tire_model, p, sink):
     """The regime at touchdown: tire in contact, the first impact episode begins."""
     hs[HS_CONTACT] = 1.0
@@ -75,14 +75,14 @@ def initial_state(hs, d, tire_model, p, sink):
     hs[HS_FLEW] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _event_value(coupling, u, v, col, p):
     if col < COL_STOP_CONTACT:
         return z_of(coupling, u, col)
     return extension_stop_contact(z_of(coupling, u, 0), z_of(coupling, v, 0), p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _crossing(x0, xd0, x1, xd1, h, level):
     """Where in [0, 1] the cubic Hermite interpolant of x over a step crosses level.
 
@@ -107,7 +107,7 @@ def _crossing(x0, xd0, x1, xd1, h, level):
     return th
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
     """The earliest switch in a step from (s, sd, d, dd) to (s1, sd1, d1, dd1).
 
@@ -160,7 +160,7 @@ def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
     return theta, event, target, col, level
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def locate_switch(modes, coupling, theta, full_h, col, level, q, qd, qdd, fs, ft, fs_rate,
                   ft_rate, hs, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout, coef):
     """Advance with the old law to the zero of the switching function inside the step.
@@ -208,7 +208,7 @@ def locate_switch(modes, coupling, theta, full_h, col, level, q, qd, qdd, fs, ft
     return it, h, trials
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd):
     """The regime after a located switch at (s, sd, d, dd). Returns 1 if the tire law
     changed from the impact law to the linear one (a hybrid law switch), else 0."""
@@ -236,7 +236,7 @@ def apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def hermite_extreme(d0, dd0, d1, dd1, h):
     """Value at the interior stationary point of the cubic Hermite interpolant of d over a
     step (d0, dd0) -> (d1, dd1), or d1 if dd keeps its sign. Keeps running maxima and
@@ -263,7 +263,7 @@ def hermite_extreme(d0, dd0, d1, dd1, h):
             + (t3 - t2) * m1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def track_episode(hs, d0, dd0, d, dd, h, tire_model, p):
     """Force-neutral hybrid-episode bookkeeping over a step ending at d (MODEL.md §3).
 

@@ -29,7 +29,7 @@ from lg_ros.model.bathe import (MODE_DAMPING, MODE_GRAVITY, MODE_STIFFNESS, adva
 from lg_ros.model.events import (EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_STRUT, N_HS,
                                  TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR, apply_switch,
                                  detect_event, initial_state, locate_switch,
-                                 strut_regime, track_episode, z_of)
+                                 strut_regime, track_episode)
 from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, STRUT_BOTTOM_STOP,
                                strut_law, strut_parts, tire_law)
 
@@ -70,7 +70,7 @@ _A_PEAK_FT, _A_PEAK_FS, _A_PEAK_ACC, _A_PEAK_SIG1 = 6, 7, 8, 9
 _N_ACC = 10
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def ladder_coefficients(modes, coupling, steps):
     """Stage coefficients (R, 2, n + 4) of every step size in steps (R,)."""
     n = modes.shape[1]
@@ -80,7 +80,7 @@ def ladder_coefficients(modes, coupling, steps):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fuselage, tol_disp, tol_vel):
     """Local error of a step against the tolerances: Bathe's end minus the trapezoidal
     end from the same accelerations, on s, d, u0 (displacements) and their rates."""
@@ -99,7 +99,7 @@ def _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fuselage, tol_disp, tol
     return max(disp, rate)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _next_rung(rung, ratio, rungs, log_rung):
     """The rung of the next step after one whose error was ratio x the tolerance: the
     highest whose predicted error, ratio * (h_new/h)^3, stays under SAFETY; at most
@@ -114,7 +114,7 @@ def _next_rung(rung, ratio, rungs, log_rung):
     return min(max(rung + change, 0), rungs - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _stress1(st_u, st_a, st_misc, u, a, fs, ft):
     acc = st_misc[2] + st_misc[0] * fs + st_misc[1] * ft
     for i in range(u.shape[0]):
@@ -122,7 +122,7 @@ def _stress1(st_u, st_a, st_misc, u, a, fs, ft):
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _visit(acc, s, fs, ft, a0, sig1):
     """Peaks and the efficiency bookkeeping at one point of the drop."""
     if fs > acc[_A_FS_RUNNING]:
@@ -137,7 +137,7 @@ def _visit(acc, s, fs, ft, a0, sig1):
     acc[_A_PEAK_SIG1] = max(acc[_A_PEAK_SIG1], abs(sig1))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _integrate(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new):
     """Trapezoids of a^2 dt and of Fs ds (both clipped at 0) over one stage of length h."""
     acc[_A_F1] += 0.5 * h * (a0_old * a0_old + a0_new * a0_new)
@@ -145,7 +145,7 @@ def _integrate(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new):
                                                                    - max(s_old, 0.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def settling_time(u0, dt, band_fraction):
     """First time after which u0 stays within band*|u0(Tf)| of u0(Tf); crossing interpolated."""
     last = u0.shape[0] - 1
@@ -160,7 +160,7 @@ def settling_time(u0, dt, band_fraction):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _hermite(x0, xd0, x1, xd1, h, th):
     """Cubic Hermite interpolant of x over a step of length h at fraction th."""
     t2 = th * th
@@ -169,13 +169,11 @@ def _hermite(x0, xd0, x1, xd1, h, th):
             + (t3 - t2) * h * xd1)
 
 
-@njit(cache=True)
-def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, gear, p, work):
+@njit(cache=True, error_model='numpy')
+def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, coupling, shapes, p, work):
     """One output row at fraction th of the modal step (q, qd, qdd) -> (q1, qd1, qdd1): the
     state by cubic Hermite interpolation (the acceleration linearly), back in nodal
     coordinates, and the forces from the laws of the step's regime at that state."""
-    coupling = gear[G_COUPLING]
-    shapes = gear[G_SHAPES]
     n = q.shape[0]
     for i in range(n):
         work[3 * n + i] = _hermite(q[i], qd[i], q1[i], qd1[i], h, th)
@@ -213,9 +211,9 @@ def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, gear, p, work):
         rec[row, N_REC_FIXED + i] = work[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _emit_samples(k_next, n_out, dt_out, t, h, fuselage, q, qd, qdd, q1, qd1, qdd1, u0_hist,
-                  rec_every, rec, hs, gear, p, work):
+                  rec_every, rec, hs, coupling, shapes, p, work):
     """Output samples k * dt_out inside the accepted step (t, t + h]; returns the next k.
     fuselage = (u0, v0, u0, v0) at the step's start and end."""
     u0, v0, u0_end, v0_end = fuselage
@@ -225,20 +223,27 @@ def _emit_samples(k_next, n_out, dt_out, t, h, fuselage, q, qd, qdd, q1, qd1, qd
         u0_hist[k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
         if rec_every > 0 and k_next % rec_every == 0:
             _record(rec, k_next // rec_every, k_next * dt_out, th, h, q, qd, qdd, q1, qd1,
-                    qdd1, hs, gear, p, work)
+                    qdd1, hs, coupling, shapes, p, work)
         k_next += 1
     return k_next
 
 
-@njit(cache=True)
-def _dot(x, y):
-    acc = 0.0
-    for i in range(x.shape[0]):
-        acc += x[i] * y[i]
-    return acc
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def _observe(coupling, fuselage, q, qd, qdd):
+    """(s, sd, d, dd, u0, v0, a0) of a modal state, in one pass over the modes."""
+    s = sd = d = dd = u0 = v0 = a0 = 0.0
+    for i in range(q.shape[0]):
+        s += coupling[i, 0] * q[i]
+        sd += coupling[i, 0] * qd[i]
+        d += coupling[i, 1] * q[i]
+        dd += coupling[i, 1] * qd[i]
+        u0 += fuselage[i] * q[i]
+        v0 += fuselage[i] * qd[i]
+        a0 += fuselage[i] * qdd[i]
+    return s, sd, d, dd, u0, v0, a0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _finish_metrics(metrics, acc, counts):
     (metrics[M_LAW_SWITCHES], metrics[M_EVENTS], metrics[M_NEWTON_MAX], metrics[M_NEWTON_TOTAL],
      metrics[M_STEPS], metrics[M_REJECTED], metrics[M_TRIALS]) = counts
@@ -252,7 +257,7 @@ def _finish_metrics(metrics, acc, counts):
     metrics[M_EFFICIENCY] = acc[_A_WORK_AT_MAX] / denominator if denominator > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on_bottom,
              rec_every, rec, metrics):
     """Integrate one drop from touchdown to tf; fill metrics; return the status.
@@ -263,8 +268,8 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     rec_every > 0 also records every rec_every-th sample into rec (N_REC_FIXED + 3n
     columns, nodal).
     """
-    modes, coupling, to_modal, fus = gear[G_MODES], gear[G_COUPLING], gear[G_TO_MODAL], \
-        gear[G_FUSELAGE]
+    modes, coupling, shapes, to_modal, fus = gear[G_MODES], gear[G_COUPLING], \
+        gear[G_SHAPES], gear[G_TO_MODAL], gear[G_FUSELAGE]
     st_u, st_a, st_misc, ladder, ladder_h = gear[G_STRESS_U], gear[G_STRESS_A], \
         gear[G_STRESS_MISC], gear[G_LADDER], gear[G_LADDER_H]
     n = modes.shape[1]
@@ -288,10 +293,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     scale = p[I_PRELOAD] + 1.0
 
     # Initial state (MODEL.md §4) and regimes.
-    s = z_of(coupling, q, 0)
-    sd = z_of(coupling, qd, 0)
-    d = z_of(coupling, q, 1)
-    dd = z_of(coupling, qd, 1)
+    s, sd, d, dd, u0, v0, _ = _observe(coupling, fus, q, qd, qd)
     hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, tire_model, p, p[I_SINK])
@@ -301,7 +303,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     for i in range(n):
         qdd[i] = (modes[MODE_GRAVITY, i] - modes[MODE_DAMPING, i] * qd[i]
                   - modes[MODE_STIFFNESS, i] * q[i] - coupling[i, 0] * fs - coupling[i, 1] * ft)
-    u0, v0, a0 = _dot(fus, q), _dot(fus, qd), _dot(fus, qdd)
+    a0 = _observe(coupling, fus, q, qd, qdd)[6]
 
     acc = np.zeros(_N_ACC)
     acc[_A_MAX_STROKE] = -np.inf
@@ -312,7 +314,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     status = OK
     u0_hist[0] = u0
     if rec_every > 0:
-        _record(rec, 0, 0.0, 0.0, 1.0, q, qd, qdd, q, qd, qdd, hs, gear, p, work)
+        _record(rec, 0, 0.0, 0.0, 1.0, q, qd, qdd, q, qd, qdd, hs, coupling, shapes, p, work)
     t = 0.0 if not (bottomed and stop_on_bottom) else tf
     if bottomed and stop_on_bottom:
         status = BOTTOMED
@@ -349,10 +351,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
             rung = _next_rung(rung, ratio, rungs, log_rung)
             rejected += 1
             continue
-        s1 = z_of(coupling, q1, 0)
-        sd1 = z_of(coupling, qd1, 0)
-        d1 = z_of(coupling, q1, 1)
-        dd1 = z_of(coupling, qd1, 1)
+        s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(coupling, fus, q1, qd1, qdd1)
         theta, event, target, col, level = detect_event(hs, tire_model, p, s, sd, d, dd, s1,
                                                         sd1, d1, dd1, h)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
@@ -366,6 +365,8 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
                 if it < 0:
                     status = NEWTON_FAILED
                     break
+                s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(coupling, fus, q1, qd1,
+                                                                    qdd1)
                 if h <= SHORTEST_SUBSTEP * ladder_h[0]:
                     h = 0.0
                 in_a_row = 0
@@ -381,26 +382,20 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if h > 0.0:
             # Accept the (sub)step. Objectives use its end point only: the trapezoidal
             # mid stage rings on the stiff relaxation modes that the BDF stage removes.
-            u0_end, v0_end, a0_end = _dot(fus, q1), _dot(fus, qd1), _dot(fus, qdd1)
             k_next = _emit_samples(k_next, n_out, dt_out, t, h, (u0, v0, u0_end, v0_end), q,
-                                   qd, qdd, q1, qd1, qdd1, u0_hist, rec_every, rec, hs, gear,
-                                   p, work)
-            s_end = z_of(coupling, q1, 0)
-            _integrate(acc, h, a0, a0_end, s, s_end, fs, gout[2])
+                                   qd, qdd, q1, qd1, qdd1, u0_hist, rec_every, rec, hs,
+                                   coupling, shapes, p, work)
+            _integrate(acc, h, a0, a0_end, s, s1, fs, gout[2])
             fs_rate = (gout[2] - fs) / h
             ft_rate = (gout[3] - ft) / h
             for i in range(n):
                 q[i] = q1[i]
                 qd[i] = qd1[i]
                 qdd[i] = qdd1[i]
-            u0, v0, a0 = u0_end, v0_end, a0_end
             t += h
-            s = s_end
-            sd = z_of(coupling, qd, 0)
             d_old = d
             dd_old = dd
-            d = z_of(coupling, q, 1)
-            dd = z_of(coupling, qd, 1)
+            s, sd, d, dd, u0, v0, a0 = s1, sd1, d1, dd1, u0_end, v0_end, a0_end
             fs = gout[2]
             ft = gout[3]
             _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
@@ -417,7 +412,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
                               p)[0]
             for i in range(n):
                 qdd[i] -= coupling[i, 0] * (fs_new - fs) + coupling[i, 1] * (ft_new - ft)
-            a0 = _dot(fus, qdd)
+            a0 = _observe(coupling, fus, q, qd, qdd)[6]
             fs = fs_new
             ft = ft_new
             fs_rate = 0.0
@@ -451,7 +446,7 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     return status
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model='numpy', parallel=True)
 def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, metrics, status):
     """drop_one for every row of params (B, N_PARAMS) and u_inits (B, n), in parallel."""

@@ -40,7 +40,7 @@ STRUT_EXTENSION_STOP, STRUT_FREE, STRUT_BOTTOM_STOP, STRUT_STOP_RELEASED = 0, 1,
 LAW_NONE, LAW_LINEAR, LAW_HERTZ = 0, 1, 2   # LAW_NONE: not in contact (recorded only)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def strut_law(s, sd, regime, p):
     """Fs and its partials (dFs/ds, dFs/dsd).
 
@@ -70,13 +70,13 @@ def strut_law(s, sd, regime, p):
     return f, df_s, df_sd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def extension_stop_contact(s, sd, p):
     """k_stop*s + c_stop*sd: the extension stop pushes while this is negative."""
     return p[I_KSTOP] * s + p[I_CSTOP] * sd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def strut_parts(s, sd, regime, p):
     """The air, oil and friction parts (Fa, Fl, Ff) of Fs; the rest of Fs is the stops'."""
     if regime == STRUT_EXTENSION_STOP or regime == STRUT_STOP_RELEASED:
@@ -86,7 +86,7 @@ def strut_parts(s, sd, regime, p):
     return fa, p[I_OIL] * sd * abs(sd), p[I_KM] * sd + p[I_KN] * sd * abs(sd)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def tire_law(d, dd, contact, law, c_hertz, p):
     """Ft >= 0 and its partials (dFt/dd, dFt/ddd) for the law in use."""
     if not contact:
