@@ -25,35 +25,48 @@ NEWTON_MAX_ITER = 40
 NEWTON_RTOL = 1e-10        # force residual tolerance, relative to P0*A
 NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent above NEWTON_RTOL
 
-# Rows of the modal arrays (3, n) of a structure: its diagonal damping, stiffness, gravity.
-MODE_DAMPING, MODE_STIFFNESS, MODE_GRAVITY = 0, 1, 2
+# Rows of a structure's modal array (N_MODE_ROWS, n): the diagonal damping, stiffness and
+# gravity of its modes, the modal coupling Bm (stroke and tire-deflection columns as rows),
+# the fuselage row of the mode shapes, and the modal coefficients of the rod-1 mean stress.
+(MODE_DAMPING, MODE_STIFFNESS, MODE_GRAVITY, MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE,
+ MODE_STRESS_U, MODE_STRESS_A) = range(8)
+N_MODE_ROWS = 8
+# Rows of the modal state array (N_STATE_ROWS, n): a step's start, mid point and end.
+X_Q, X_QD, X_QDD, X_QM, X_QDM, X_QDDM, X_Q1, X_QD1, X_QDD1 = range(9)
+N_STATE_ROWS = 9
+
+# Array arguments cost the compiled calls an atomic reference count each, so the per-step
+# functions take the state, the modal data and the coefficients as three 2-D/3-D arrays, and
+# the law parameters as a tuple (laws.parameter_tuple), which is passed by value.
 
 
 @njit(cache=True, error_model='numpy')
-def stage_coefficients(modes, coupling, h, out):
+def stage_coefficients(modal, h, out):
     """Fill out (2, n + 4) with the stage operators of a step h.
 
     Stage 0, trapezoidal over h/2: out[0, :n] = 1 / (1 + h/4 c_i + h^2/16 k_i), the modal
     inverse of S0 = M + h/4 C + h^2/16 K. Stage 1, BDF over (0, h/2, h) with c3 = 3/h:
     out[1, :n] = 1 / (c3^2 + c3 c_i + k_i). out[stage, n:] = Q = Bm^T S^-1 Bm, row-major.
     """
-    n = modes.shape[1]
+    n = modal.shape[1]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     c3 = 3.0 / h
     for i in range(n):
-        damping = modes[MODE_DAMPING, i]
-        stiffness = modes[MODE_STIFFNESS, i]
+        damping = modal[MODE_DAMPING, i]
+        stiffness = modal[MODE_STIFFNESS, i]
         out[0, i] = 1.0 / (1.0 + c * damping + b * stiffness)
         out[1, i] = 1.0 / (c3 * c3 + c3 * damping + stiffness)
     for stage in range(2):
         q00 = q01 = q11 = 0.0
         for i in range(n):
             w = out[stage, i]
-            q00 += coupling[i, 0] * w * coupling[i, 0]
-            q01 += coupling[i, 0] * w * coupling[i, 1]
-            q11 += coupling[i, 1] * w * coupling[i, 1]
+            bs = modal[MODE_STROKE, i]
+            bd = modal[MODE_DEFLECTION, i]
+            q00 += bs * w * bs
+            q01 += bs * w * bd
+            q11 += bd * w * bd
         out[stage, n] = q00
         out[stage, n + 1] = q01
         out[stage, n + 2] = q01
@@ -115,76 +128,76 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
 
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def _coupled(coupling, x0, dx, kx, xd0, dxd, kxd):
-    """The strut and tire coordinates B^T x and their rates B^T xd of a stage's linear
-    predictor, x = x0 + kx*dx and xd = xd0 + kxd*dxd: what the 2-unknown Newton solves on."""
+def _coupled(modal, x, row, drow, kx, vrow, dvrow, kv):
+    """The stroke and tire deflection Bm^T q and their rates Bm^T qd of a stage's linear
+    predictor, q = x[row] + kx*x[drow] and qd = x[vrow] + kv*x[dvrow]: what the 2-unknown
+    Newton solves on."""
     zl0 = zl1 = zdl0 = zdl1 = 0.0
-    for i in range(x0.shape[0]):
-        x = x0[i] + kx * dx[i]
-        xd = xd0[i] + kxd * dxd[i]
-        zl0 += coupling[i, 0] * x
-        zl1 += coupling[i, 1] * x
-        zdl0 += coupling[i, 0] * xd
-        zdl1 += coupling[i, 1] * xd
+    for i in range(x.shape[1]):
+        q = x[row, i] + kx * x[drow, i]
+        qd = x[vrow, i] + kv * x[dvrow, i]
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
     return zl0, zl1, zdl0, zdl1
 
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def advance(q, qd, qdd, g0, g1, dg_prev0, dg_prev1, h, coef, modes, coupling, rs, contact,
-            law, ch, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout):
-    """One composite step of length h from the modal state (q, qd, qdd) with forces g
-    (dg_prev: their change over the previous step, to predict the Newton start); coef are
-    the step's stage_coefficients and coupling is Bm.
+def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, law, ch, p,
+            scale):
+    """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces g
+    (dg_prev: their change over the previous step, to predict the Newton start); coefs[row]
+    are the step's stage_coefficients.
 
-    Writes the mid point (qm, qdm, qddm), the end (q1, qd1, qdd1) and gout = [Fs_m, Ft_m,
-    Fs, Ft]. Returns the Newton iterations of both stages, or -1 if either failed.
+    Writes the mid point x[X_QM:X_QDDM + 1] and the end x[X_Q1:X_QDD1 + 1]. Returns (Newton
+    iterations of both stages or -1 if either failed, Fs_m, Ft_m, Fs, Ft).
     """
-    n = q.shape[0]
+    n = x.shape[1]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
     for i in range(n):
-        um = q[i] + h1 * qd[i] + b * qdd[i]
-        vm = qd[i] + c * qdd[i]
-        qm[i] = um
-        qdm[i] = vm
-        qddm[i] = coef[0, i] * (modes[MODE_GRAVITY, i] - modes[MODE_DAMPING, i] * vm
-                                - modes[MODE_STIFFNESS, i] * um)
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, qm, qddm, b, qdm, qddm, c)
-    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, coef[0, n], coef[0, n + 1],
-                           coef[0, n + 2], coef[0, n + 3], g0 + 0.5 * dg_prev0,
+        um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
+        vm = x[X_QD, i] + c * x[X_QDD, i]
+        x[X_QM, i] = um
+        x[X_QDM, i] = vm
+        x[X_QDDM, i] = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
+                                           - modal[MODE_STIFFNESS, i] * um)
+    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_QM, X_QDDM, b, X_QDM, X_QDDM, c)
+    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, coefs[row, 0, n], coefs[row, 0, n + 1],
+                           coefs[row, 0, n + 2], coefs[row, 0, n + 3], g0 + 0.5 * dg_prev0,
                            g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
     if it1 < 0:
-        return -1
+        return -1, g0, g1, g0, g1
     for i in range(n):
-        acc = qddm[i] - coef[0, i] * (coupling[i, 0] * gm0 + coupling[i, 1] * gm1)
-        qddm[i] = acc
-        qm[i] += b * acc
-        qdm[i] += c * acc
+        acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                 + modal[MODE_DEFLECTION, i] * gm1)
+        x[X_QDDM, i] = acc
+        x[X_QM, i] += b * acc
+        x[X_QDM, i] += c * acc
     # Stage 2, BDF over (t, t + h/2, t + h): qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
     c2 = -4.0 / h
     c3 = 3.0 / h
     for i in range(n):
-        pv = c1 * q[i] + c2 * qm[i]
-        pa = c1 * qd[i] + c2 * qdm[i]
-        qd1[i] = pv
-        qdd1[i] = pa
-        q1[i] = coef[1, i] * (modes[MODE_GRAVITY, i] - pa - (c3 + modes[MODE_DAMPING, i]) * pv)
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, q1, q1, 0.0, qd1, q1, c3)
-    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, coef[1, n], coef[1, n + 1],
-                           coef[1, n + 2], coef[1, n + 3], 2.0 * gm0 - g0, 2.0 * gm1 - g1,
-                           rs, contact, law, ch, p, scale)
+        pv = c1 * x[X_Q, i] + c2 * x[X_QM, i]
+        pa = c1 * x[X_QD, i] + c2 * x[X_QDM, i]
+        x[X_QD1, i] = pv
+        x[X_QDD1, i] = pa
+        x[X_Q1, i] = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa
+                                         - (c3 + modal[MODE_DAMPING, i]) * pv)
+    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_Q1, X_Q1, 0.0, X_QD1, X_Q1, c3)
+    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, coefs[row, 1, n],
+                           coefs[row, 1, n + 1], coefs[row, 1, n + 2], coefs[row, 1, n + 3],
+                           2.0 * gm0 - g0, 2.0 * gm1 - g1, rs, contact, law, ch, p, scale)
     if it2 < 0:
-        return -1
+        return -1, gm0, gm1, g0, g1
     for i in range(n):
-        x = q1[i] - coef[1, i] * (coupling[i, 0] * ge0 + coupling[i, 1] * ge1)
-        q1[i] = x
-        qd1[i] += c3 * x
-        qdd1[i] += c3 * qd1[i]
-    gout[0] = gm0
-    gout[1] = gm1
-    gout[2] = ge0
-    gout[3] = ge1
-    return it1 + it2
+        q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                             + modal[MODE_DEFLECTION, i] * ge1)
+        x[X_Q1, i] = q
+        x[X_QD1, i] += c3 * q
+        x[X_QDD1, i] += c3 * x[X_QD1, i]
+    return it1 + it2, gm0, gm1, ge0, ge1

@@ -12,6 +12,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from lg_ros.errors import DesignError
+from lg_ros.model import bathe
 from lg_ros.model import integrator as core
 from lg_ros.model import laws
 from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
@@ -111,14 +112,19 @@ class _Problem:
 
 def _problem(p: GearParams, model: str, steps: np.ndarray) -> _Problem:
     st = build_structure(p, model)
-    modal = modal_form(st)
-    modes = np.ascontiguousarray(np.stack([modal.damping, modal.stiffness, modal.gravity]))
-    coupling = np.ascontiguousarray(modal.coupling)
-    shapes = np.ascontiguousarray(modal.shapes)
-    gear = (modes, coupling, shapes, np.ascontiguousarray(modal.to_modal), shapes[0].copy(),
-            shapes.T @ st.stress1_u, shapes.T @ st.stress1_a,
+    form = modal_form(st)
+    modal = np.empty((bathe.N_MODE_ROWS, st.n))
+    modal[bathe.MODE_DAMPING] = form.damping
+    modal[bathe.MODE_STIFFNESS] = form.stiffness
+    modal[bathe.MODE_GRAVITY] = form.gravity
+    modal[bathe.MODE_STROKE] = form.coupling[:, 0]
+    modal[bathe.MODE_DEFLECTION] = form.coupling[:, 1]
+    modal[bathe.MODE_FUSELAGE] = form.shapes[0]
+    modal[bathe.MODE_STRESS_U] = form.shapes.T @ st.stress1_u
+    modal[bathe.MODE_STRESS_A] = form.shapes.T @ st.stress1_a
+    gear = (modal, np.ascontiguousarray(form.shapes), np.ascontiguousarray(form.to_modal),
             np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]),
-            core.ladder_coefficients(modes, coupling, steps), steps)
+            core.ladder_coefficients(modal, steps), steps)
     return _Problem(st, gear)
 
 

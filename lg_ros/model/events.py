@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from lg_ros.model.bathe import advance, stage_coefficients
+from lg_ros.model.bathe import (MODE_DEFLECTION, MODE_STROKE, X_Q, X_Q1, X_QD, X_QD1, advance,
+                                stage_coefficients)
 from lg_ros.model.laws import (I_CSTOP, I_HYST, I_KSTOP, I_LN, I_SMAX, I_VIMP_MIN, LAW_HERTZ,
                                LAW_LINEAR, STRUT_BOTTOM_STOP, STRUT_EXTENSION_STOP, STRUT_FREE,
                                STRUT_STOP_RELEASED, extension_stop_contact)
@@ -41,11 +42,12 @@ LOCATE_TOL = 1e-12         # m: located when |s - level| or |d - level| is below
 
 
 @njit(cache=True, error_model='numpy')
-def z_of(coupling, x, col):
-    """Column col of B^T x: the stroke (0) or the tire deflection (1) of state x."""
+def z_of(modal, x, row, col):
+    """The stroke (col 0) or the tire deflection (col 1) of the modal vector x[row]."""
+    coupling_row = MODE_STROKE if col == 0 else MODE_DEFLECTION
     acc = 0.0
-    for i in range(x.shape[0]):
-        acc += coupling[i, col] * x[i]
+    for i in range(x.shape[1]):
+        acc += modal[coupling_row, i] * x[row, i]
     return acc
 
 
@@ -76,10 +78,10 @@ def initial_state(hs, d, tire_model, p, sink):
 
 
 @njit(cache=True, error_model='numpy')
-def _event_value(coupling, u, v, col, p):
+def _event_value(modal, x, row, vrow, col, p):
     if col < COL_STOP_CONTACT:
-        return z_of(coupling, u, col)
-    return extension_stop_contact(z_of(coupling, u, 0), z_of(coupling, v, 0), p)
+        return z_of(modal, x, row, col)
+    return extension_stop_contact(z_of(modal, x, row, 0), z_of(modal, x, vrow, 0), p)
 
 
 @njit(cache=True, error_model='numpy')
@@ -161,37 +163,39 @@ def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
 
 
 @njit(cache=True, error_model='numpy')
-def locate_switch(modes, coupling, theta, full_h, col, level, q, qd, qdd, fs, ft, fs_rate,
-                  ft_rate, hs, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout, coef):
+def locate_switch(x, coefs, row, modal, theta, full_h, col, level, fs, ft, fs_rate, ft_rate,
+                  hs, p, scale):
     """Advance with the old law to the zero of the switching function inside the step.
 
     Regula falsi (Illinois) on the step fraction, from the first guess theta, since the
-    force after a switch depends on where it happens. The state is modal (coupling = Bm);
-    coef is a work array for the sub-steps' stage coefficients. On entry q1, qd1 hold the
-    end of the full step. Leaves the located sub-step in q1, qd1, qdd1, gout and returns
-    (Newton iterations of its last trial or -1, its length, trials).
+    force after a switch depends on where it happens. The sub-steps' stage coefficients go
+    to coefs[row]. On entry x[X_Q1], x[X_QD1] hold the end of the full step. Leaves the
+    located sub-step in x and returns (Newton iterations of its last trial or -1, its
+    length, trials, Fs_m, Ft_m, Fs, Ft).
     """
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
     ch = hs[HS_C_HERTZ]
     th_lo, th_hi = 0.0, 1.0
-    f_lo = _event_value(coupling, q, qd, col, p) - level
-    f_hi = _event_value(coupling, q1, qd1, col, p) - level
+    f_lo = _event_value(modal, x, X_Q, X_QD, col, p) - level
+    f_hi = _event_value(modal, x, X_Q1, X_QD1, col, p) - level
     tol = LOCATE_TOL if col < COL_STOP_CONTACT else LOCATE_TOL * p[I_KSTOP]
     side = 0
     it = 0
     h = theta * full_h
     trials = 0
+    forces = (fs, ft, fs, ft)
     for _ in range(LOCATE_MAX_ITER):
         h = theta * full_h
-        stage_coefficients(modes, coupling, h, coef)
-        it = advance(q, qd, qdd, fs, ft, fs_rate * h, ft_rate * h, h, coef, modes, coupling,
-                     rs, contact, law, ch, p, scale, qm, qdm, qddm, q1, qd1, qdd1, gout)
+        stage_coefficients(modal, h, coefs[row])
+        it, gm0, gm1, ge0, ge1 = advance(x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h,
+                                         h, rs, contact, law, ch, p, scale)
+        forces = (gm0, gm1, ge0, ge1)
         trials += 1
         if it < 0:
             break
-        f_mid = _event_value(coupling, q1, qd1, col, p) - level
+        f_mid = _event_value(modal, x, X_Q1, X_QD1, col, p) - level
         if abs(f_mid) <= tol or th_hi - th_lo <= 1e-13:
             break
         if (f_mid > 0.0) == (f_hi > 0.0):
@@ -205,7 +209,7 @@ def locate_switch(modes, coupling, theta, full_h, col, level, q, qd, qdd, fs, ft
                 f_hi *= 0.5
             side = -1
         theta = th_lo - f_lo * (th_hi - th_lo) / (f_hi - f_lo)
-    return it, h, trials
+    return it, h, trials, forces[0], forces[1], forces[2], forces[3]
 
 
 @njit(cache=True, error_model='numpy')

@@ -24,14 +24,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from lg_ros.model.bathe import (MODE_DAMPING, MODE_GRAVITY, MODE_STIFFNESS, advance,
+from lg_ros.model.bathe import (MODE_DAMPING, MODE_DEFLECTION, MODE_FUSELAGE, MODE_GRAVITY,
+                                MODE_STIFFNESS, MODE_STRESS_A, MODE_STRESS_U, MODE_STROKE,
+                                N_STATE_ROWS, X_Q, X_Q1, X_QD, X_QD1, X_QDD, X_QDD1, advance,
                                 stage_coefficients)
 from lg_ros.model.events import (EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_STRUT, N_HS,
                                  TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR, apply_switch,
                                  detect_event, initial_state, locate_switch,
                                  strut_regime, track_episode)
 from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, STRUT_BOTTOM_STOP,
-                               strut_law, strut_parts, tire_law)
+                               parameter_tuple, strut_law, strut_parts, tire_law)
 
 __all__ = ['TIRE_LINEAR', 'TIRE_HERTZ', 'TIRE_HYBRID']
 
@@ -55,14 +57,12 @@ ERROR_ORDER = 3            # the local error grows as h^3
 SAFETY = 0.5               # the next step aims at this fraction of the tolerance
 MAX_CLIMB = 6              # rungs the next step may climb at once
 
-# Slots of the gear tuple (design-independent arrays, built once per gear and model; the
-# modal ones from lg_ros.model.structure.ModalForm): the modes' damping, stiffness and
-# gravity (3, n), the modal coupling Bm (n, 2), the mode shapes (n, n) and Phi^T M (n, n),
-# the fuselage row of the shapes (n,), the modal stress coefficients (n,), (n,) and the
-# stress's force and constant terms (3,), the ladder's stage coefficients (R, 2, n + 4) and
-# its step sizes (R,).
-(G_MODES, G_COUPLING, G_SHAPES, G_TO_MODAL, G_FUSELAGE, G_STRESS_U, G_STRESS_A,
- G_STRESS_MISC, G_LADDER, G_LADDER_H) = range(10)
+# Slots of the gear tuple (design-independent arrays, built once per gear and model from
+# lg_ros.model.structure.ModalForm): the modal array (bathe.N_MODE_ROWS, n), the mode
+# shapes Phi (n, n) and Phi^T M (n, n), the rod-1 stress's force and constant terms (3,),
+# the stage coefficients (R + 1, 2, n + 4) of the ladder's R step sizes and a last row for
+# a step of any other size, and the step sizes (R,).
+G_MODAL, G_SHAPES, G_TO_MODAL, G_STRESS_MISC, G_COEFS, G_LADDER_H = range(6)
 
 # accumulator slots (objectives on the integrator's own step ends)
 _A_F1, _A_WORK, _A_FS_RUNNING, _A_MAX_STROKE, _A_WORK_AT_MAX, _A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
@@ -71,55 +71,66 @@ _N_ACC = 10
 
 
 @njit(cache=True, error_model='numpy')
-def ladder_coefficients(modes, coupling, steps):
-    """Stage coefficients (R, 2, n + 4) of every step size in steps (R,)."""
-    n = modes.shape[1]
-    out = np.empty((steps.shape[0], 2, n + 4))
+def ladder_coefficients(modal, steps):
+    """Stage coefficients (R + 1, 2, n + 4) of every step size in steps (R,); the last row
+    is left for steps of other sizes."""
+    n = modal.shape[1]
+    out = np.zeros((steps.shape[0] + 1, 2, n + 4))
     for r in range(steps.shape[0]):
-        stage_coefficients(modes, coupling, steps[r], out[r])
+        stage_coefficients(modal, steps[r], out[r])
     return out
 
 
 @njit(cache=True, error_model='numpy')
-def _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fuselage, tol_disp, tol_vel):
+def _error_ratio(x, modal, h, tol_disp, tol_vel):
     """Local error of a step against the tolerances: Bathe's end minus the trapezoidal
     end from the same accelerations, on s, d, u0 (displacements) and their rates."""
     ds = dd = du0 = dsd = ddd = dv0 = 0.0
-    for i in range(q.shape[0]):
-        eu = q1[i] - (q[i] + h * qd[i] + 0.25 * h * h * (qdd[i] + qdd1[i]))
-        ev = qd1[i] - (qd[i] + 0.5 * h * (qdd[i] + qdd1[i]))
-        ds += coupling[i, 0] * eu
-        dd += coupling[i, 1] * eu
-        du0 += fuselage[i] * eu
-        dsd += coupling[i, 0] * ev
-        ddd += coupling[i, 1] * ev
-        dv0 += fuselage[i] * ev
+    for i in range(x.shape[1]):
+        mean_acc = x[X_QDD, i] + x[X_QDD1, i]
+        eu = x[X_Q1, i] - (x[X_Q, i] + h * x[X_QD, i] + 0.25 * h * h * mean_acc)
+        ev = x[X_QD1, i] - (x[X_QD, i] + 0.5 * h * mean_acc)
+        ds += modal[MODE_STROKE, i] * eu
+        dd += modal[MODE_DEFLECTION, i] * eu
+        du0 += modal[MODE_FUSELAGE, i] * eu
+        dsd += modal[MODE_STROKE, i] * ev
+        ddd += modal[MODE_DEFLECTION, i] * ev
+        dv0 += modal[MODE_FUSELAGE, i] * ev
     disp = max(abs(ds), abs(dd), abs(du0)) / tol_disp
     rate = max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel
     return max(disp, rate)
 
 
 @njit(cache=True, error_model='numpy')
-def _next_rung(rung, ratio, rungs, log_rung):
+def _next_rung(rung, ratio, rungs, rung_growth):
     """The rung of the next step after one whose error was ratio x the tolerance: the
-    highest whose predicted error, ratio * (h_new/h)^3, stays under SAFETY; at most
-    MAX_CLIMB up, and at least one down after a rejected step."""
-    if ratio <= 0.0:
-        change = MAX_CLIMB
-    else:
-        change = int(np.floor(np.log(SAFETY / ratio) / (ERROR_ORDER * log_rung)))
-        change = min(change, MAX_CLIMB)
+    highest whose predicted error, ratio * rung_growth^k for k rungs up (rung_growth =
+    (h_next / h)^3 between neighbours), stays under SAFETY; at most MAX_CLIMB up, and at
+    least one down after a rejected step."""
+    change = 0
+    predicted = ratio
     if ratio > 1.0:
-        change = min(change, -1)
+        change = -1
+        predicted = ratio / rung_growth
+        while predicted > SAFETY and rung + change > 0:
+            change -= 1
+            predicted /= rung_growth
+    else:
+        while change < MAX_CLIMB and predicted * rung_growth < SAFETY:
+            change += 1
+            predicted *= rung_growth
+        if predicted > SAFETY:
+            change -= 1
     return min(max(rung + change, 0), rungs - 1)
 
 
 @njit(cache=True, error_model='numpy')
-def _stress1(st_u, st_a, st_misc, u, a, fs, ft):
-    acc = st_misc[2] + st_misc[0] * fs + st_misc[1] * ft
-    for i in range(u.shape[0]):
-        acc += st_u[i] * u[i] + st_a[i] * a[i]
-    return acc
+def _stress1(modal, x, row, acc_row, stress_misc, fs, ft):
+    """The rod-1 mean stress at the modal state x[row] with acceleration x[acc_row]."""
+    stress = stress_misc[2] + stress_misc[0] * fs + stress_misc[1] * ft
+    for i in range(x.shape[1]):
+        stress += modal[MODE_STRESS_U, i] * x[row, i] + modal[MODE_STRESS_A, i] * x[acc_row, i]
+    return stress
 
 
 @njit(cache=True, error_model='numpy')
@@ -170,27 +181,29 @@ def _hermite(x0, xd0, x1, xd1, h, th):
 
 
 @njit(cache=True, error_model='numpy')
-def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, coupling, shapes, p, work):
-    """One output row at fraction th of the modal step (q, qd, qdd) -> (q1, qd1, qdd1): the
-    state by cubic Hermite interpolation (the acceleration linearly), back in nodal
-    coordinates, and the forces from the laws of the step's regime at that state."""
-    n = q.shape[0]
+def _record(rec, row, t, th, h, x, start, end, hs, modal, shapes, p, work):
+    """One output row at fraction th of the modal step x[start:start + 3] -> x[end:end + 3]
+    (displacement, rate, acceleration rows): the state by cubic Hermite interpolation (the
+    acceleration linearly), back in nodal coordinates, and the forces from the laws of the
+    step's regime at that state."""
+    n = x.shape[1]
     for i in range(n):
-        work[3 * n + i] = _hermite(q[i], qd[i], q1[i], qd1[i], h, th)
-        work[4 * n + i] = _hermite(qd[i], qdd[i], qd1[i], qdd1[i], h, th)
-        work[5 * n + i] = qdd[i] + th * (qdd1[i] - qdd[i])
+        work[3 * n + i] = _hermite(x[start, i], x[start + 1, i], x[end, i], x[end + 1, i], h, th)
+        work[4 * n + i] = _hermite(x[start + 1, i], x[start + 2, i], x[end + 1, i],
+                                   x[end + 2, i], h, th)
+        work[5 * n + i] = x[start + 2, i] + th * (x[end + 2, i] - x[start + 2, i])
     s = sd = d = dd = 0.0
     for i in range(n):
-        s += coupling[i, 0] * work[3 * n + i]
-        d += coupling[i, 1] * work[3 * n + i]
-        sd += coupling[i, 0] * work[4 * n + i]
-        dd += coupling[i, 1] * work[4 * n + i]
+        s += modal[MODE_STROKE, i] * work[3 * n + i]
+        d += modal[MODE_DEFLECTION, i] * work[3 * n + i]
+        sd += modal[MODE_STROKE, i] * work[4 * n + i]
+        dd += modal[MODE_DEFLECTION, i] * work[4 * n + i]
     for block in range(3):
         for i in range(n):
-            x = 0.0
+            nodal = 0.0
             for j in range(n):
-                x += shapes[i, j] * work[(3 + block) * n + j]
-            work[block * n + i] = x
+                nodal += shapes[i, j] * work[(3 + block) * n + j]
+            work[block * n + i] = nodal
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
@@ -212,34 +225,44 @@ def _record(rec, row, t, th, h, q, qd, qdd, q1, qd1, qdd1, hs, coupling, shapes,
 
 
 @njit(cache=True, error_model='numpy')
-def _emit_samples(k_next, n_out, dt_out, t, h, fuselage, q, qd, qdd, q1, qd1, qdd1, u0_hist,
-                  rec_every, rec, hs, coupling, shapes, p, work):
-    """Output samples k * dt_out inside the accepted step (t, t + h]; returns the next k.
-    fuselage = (u0, v0, u0, v0) at the step's start and end."""
+def _sample_fuselage(k_next, n_out, dt_out, t, h, fuselage, u0_hist):
+    """The fuselage displacement at the output times k * dt_out inside the accepted step
+    (t, t + h], fuselage = (u0, v0, u0, v0) at its start and end; returns the next k."""
     u0, v0, u0_end, v0_end = fuselage
     end = t + h + 1e-9 * dt_out
     while k_next <= n_out and k_next * dt_out <= end:
         th = min(max((k_next * dt_out - t) / h, 0.0), 1.0)
         u0_hist[k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
-        if rec_every > 0 and k_next % rec_every == 0:
-            _record(rec, k_next // rec_every, k_next * dt_out, th, h, q, qd, qdd, q1, qd1,
-                    qdd1, hs, coupling, shapes, p, work)
         k_next += 1
     return k_next
 
 
+@njit(cache=True, error_model='numpy')
+def _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal, shapes, p,
+                    work):
+    """The recorded rows among the output samples k_first <= k < k_next of the step."""
+    for k in range(k_first, k_next):
+        if k % rec_every == 0:
+            th = min(max((k * dt_out - t) / h, 0.0), 1.0)
+            _record(rec, k // rec_every, k * dt_out, th, h, x, X_Q, X_Q1, hs, modal, shapes,
+                    p, work)
+
+
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def _observe(coupling, fuselage, q, qd, qdd):
-    """(s, sd, d, dd, u0, v0, a0) of a modal state, in one pass over the modes."""
+def _observe(modal, x, row):
+    """(s, sd, d, dd, u0, v0, a0) of the modal state in rows row, row + 1, row + 2 of x, in
+    one pass over the modes."""
     s = sd = d = dd = u0 = v0 = a0 = 0.0
-    for i in range(q.shape[0]):
-        s += coupling[i, 0] * q[i]
-        sd += coupling[i, 0] * qd[i]
-        d += coupling[i, 1] * q[i]
-        dd += coupling[i, 1] * qd[i]
-        u0 += fuselage[i] * q[i]
-        v0 += fuselage[i] * qd[i]
-        a0 += fuselage[i] * qdd[i]
+    for i in range(x.shape[1]):
+        q = x[row, i]
+        qd = x[row + 1, i]
+        s += modal[MODE_STROKE, i] * q
+        sd += modal[MODE_STROKE, i] * qd
+        d += modal[MODE_DEFLECTION, i] * q
+        dd += modal[MODE_DEFLECTION, i] * qd
+        u0 += modal[MODE_FUSELAGE, i] * q
+        v0 += modal[MODE_FUSELAGE, i] * qd
+        a0 += modal[MODE_FUSELAGE, i] * x[row + 2, i]
     return s, sd, d, dd, u0, v0, a0
 
 
@@ -258,34 +281,28 @@ def _finish_metrics(metrics, acc, counts):
 
 
 @njit(cache=True, error_model='numpy')
-def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on_bottom,
+def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on_bottom,
              rec_every, rec, metrics):
     """Integrate one drop from touchdown to tf; fill metrics; return the status.
 
-    gear: the G_* tuple; u_init: the nodal displacement at touchdown. Steps come from the
-    gear's ladder under the error tolerances tol_disp (m) and tol_vel (m/s); a ladder of one
-    rung steps uniformly. The fuselage displacement is sampled every dt_out for t_b;
-    rec_every > 0 also records every rec_every-th sample into rec (N_REC_FIXED + 3n
-    columns, nodal).
+    gear: the G_* tuple; u_init: the nodal displacement at touchdown; params: the law
+    parameters (laws.N_PARAMS,). Steps come from the gear's ladder under the error
+    tolerances tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The
+    fuselage displacement is sampled every dt_out for t_b; rec_every > 0 also records every
+    rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal).
     """
-    modes, coupling, shapes, to_modal, fus = gear[G_MODES], gear[G_COUPLING], \
-        gear[G_SHAPES], gear[G_TO_MODAL], gear[G_FUSELAGE]
-    st_u, st_a, st_misc, ladder, ladder_h = gear[G_STRESS_U], gear[G_STRESS_A], \
-        gear[G_STRESS_MISC], gear[G_LADDER], gear[G_LADDER_H]
-    n = modes.shape[1]
+    modal, shapes, to_modal, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_TO_MODAL], \
+        gear[G_LADDER_H]
+    coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
+    stress_misc = (gear[G_STRESS_MISC][0], gear[G_STRESS_MISC][1], gear[G_STRESS_MISC][2])
+    p = parameter_tuple(params)
+    n = modal.shape[1]
     rungs = ladder_h.shape[0]
-    q = to_modal @ u_init
-    qd = to_modal @ np.full(n, p[I_SINK])
-    qdd = np.empty(n)
-    qm = np.empty(n)
-    qdm = np.empty(n)
-    qddm = np.empty(n)
-    q1 = np.empty(n)
-    qd1 = np.empty(n)
-    qdd1 = np.empty(n)
+    free_row = rungs              # the coefficient row for steps off the ladder
+    x = np.empty((N_STATE_ROWS, n))
+    x[X_Q] = to_modal @ u_init
+    x[X_QD] = to_modal @ np.full(n, p[I_SINK])
     work = np.empty(6 * n)
-    gout = np.empty(4)
-    coef = np.empty((2, n + 4))
     n_out = int(round(tf / dt_out))
     u0_hist = np.empty(n_out + 1)
     for i in range(N_METRICS):
@@ -293,7 +310,8 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     scale = p[I_PRELOAD] + 1.0
 
     # Initial state (MODEL.md §4) and regimes.
-    s, sd, d, dd, u0, v0, _ = _observe(coupling, fus, q, qd, qd)
+    x[X_QDD] = 0.0
+    s, sd, d, dd, u0, v0, _ = _observe(modal, x, X_Q)
     hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, tire_model, p, p[I_SINK])
@@ -301,20 +319,21 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     fs = strut_law(s, sd, int(hs[HS_STRUT]), p)[0]
     ft = tire_law(d, dd, True, int(hs[HS_LAW]), hs[HS_C_HERTZ], p)[0]
     for i in range(n):
-        qdd[i] = (modes[MODE_GRAVITY, i] - modes[MODE_DAMPING, i] * qd[i]
-                  - modes[MODE_STIFFNESS, i] * q[i] - coupling[i, 0] * fs - coupling[i, 1] * ft)
-    a0 = _observe(coupling, fus, q, qd, qdd)[6]
+        x[X_QDD, i] = (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * x[X_QD, i]
+                       - modal[MODE_STIFFNESS, i] * x[X_Q, i] - modal[MODE_STROKE, i] * fs
+                       - modal[MODE_DEFLECTION, i] * ft)
+    a0 = _observe(modal, x, X_Q)[6]
 
     acc = np.zeros(_N_ACC)
     acc[_A_MAX_STROKE] = -np.inf
     acc[_A_PEAK_FT] = -np.inf
     acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
+    _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     status = OK
     u0_hist[0] = u0
     if rec_every > 0:
-        _record(rec, 0, 0.0, 0.0, 1.0, q, qd, qdd, q, qd, qdd, hs, coupling, shapes, p, work)
+        _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, shapes, p, work)
     t = 0.0 if not (bottomed and stop_on_bottom) else tf
     if bottomed and stop_on_bottom:
         status = BOTTOMED
@@ -324,20 +343,19 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     fs_rate = 0.0
     ft_rate = 0.0
     end_tol = 1e-9 * ladder_h[0]
-    log_rung = np.log(ladder_h[1] / ladder_h[0]) if rungs > 1 else 1.0
+    rung_growth = (ladder_h[1] / ladder_h[0]) ** ERROR_ORDER if rungs > 1 else 1.0
     while t < tf - end_tol:
         h = ladder_h[rung]
+        row = rung
         if t + h > tf - end_tol:
             h = tf - t
-            stage_coefficients(modes, coupling, h, coef)
-            step_coef = coef
-        else:
-            step_coef = ladder[rung]
+            row = free_row
+            stage_coefficients(modal, h, coefs[row])
         rs = int(hs[HS_STRUT])
         contact = hs[HS_CONTACT] > 0.0
-        it = advance(q, qd, qdd, fs, ft, fs_rate * h, ft_rate * h, h, step_coef, modes,
-                     coupling, rs, contact, int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, qm, qdm,
-                     qddm, q1, qd1, qdd1, gout)
+        it, gm0, gm1, fs_end, ft_end = advance(x, coefs, row, modal, fs, ft, fs_rate * h,
+                                               ft_rate * h, h, rs, contact, int(hs[HS_LAW]),
+                                               hs[HS_C_HERTZ], p, scale)
         trials += 1
         if it < 0 and rung > 0:       # the force iteration may need a shorter step
             rung -= 1
@@ -346,27 +364,26 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if it < 0:
             status = NEWTON_FAILED
             break
-        ratio = _error_ratio(q, qd, qdd, q1, qd1, qdd1, h, coupling, fus, tol_disp, tol_vel)
+        ratio = _error_ratio(x, modal, h, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
-            rung = _next_rung(rung, ratio, rungs, log_rung)
+            rung = _next_rung(rung, ratio, rungs, rung_growth)
             rejected += 1
             continue
-        s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(coupling, fus, q1, qd1, qdd1)
+        s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(modal, x, X_Q1)
         theta, event, target, col, level = detect_event(hs, tire_model, p, s, sd, d, dd, s1,
                                                         sd1, d1, dd1, h)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
             # A sub-step much shorter than the finest step is not taken: the backward
             # difference divides by h twice, so its acceleration would be round-off.
             if theta * h > SHORTEST_SUBSTEP * ladder_h[0]:
-                it, h, located = locate_switch(modes, coupling, theta, h, col, level, q, qd,
-                                               qdd, fs, ft, fs_rate, ft_rate, hs, p, scale,
-                                               qm, qdm, qddm, q1, qd1, qdd1, gout, coef)
+                it, h, located, gm0, gm1, fs_end, ft_end = locate_switch(
+                    x, coefs, free_row, modal, theta, h, col, level, fs, ft, fs_rate, ft_rate,
+                    hs, p, scale)
                 trials += located
                 if it < 0:
                     status = NEWTON_FAILED
                     break
-                s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(coupling, fus, q1, qd1,
-                                                                    qdd1)
+                s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(modal, x, X_Q1)
                 if h <= SHORTEST_SUBSTEP * ladder_h[0]:
                     h = 0.0
                 in_a_row = 0
@@ -382,23 +399,26 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if h > 0.0:
             # Accept the (sub)step. Objectives use its end point only: the trapezoidal
             # mid stage rings on the stiff relaxation modes that the BDF stage removes.
-            k_next = _emit_samples(k_next, n_out, dt_out, t, h, (u0, v0, u0_end, v0_end), q,
-                                   qd, qdd, q1, qd1, qdd1, u0_hist, rec_every, rec, hs,
-                                   coupling, shapes, p, work)
-            _integrate(acc, h, a0, a0_end, s, s1, fs, gout[2])
-            fs_rate = (gout[2] - fs) / h
-            ft_rate = (gout[3] - ft) / h
+            k_first = k_next
+            k_next = _sample_fuselage(k_next, n_out, dt_out, t, h, (u0, v0, u0_end, v0_end),
+                                      u0_hist)
+            if rec_every > 0:
+                _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal,
+                                shapes, p, work)
+            _integrate(acc, h, a0, a0_end, s, s1, fs, fs_end)
+            fs_rate = (fs_end - fs) / h
+            ft_rate = (ft_end - ft) / h
             for i in range(n):
-                q[i] = q1[i]
-                qd[i] = qd1[i]
-                qdd[i] = qdd1[i]
+                x[X_Q, i] = x[X_Q1, i]
+                x[X_QD, i] = x[X_QD1, i]
+                x[X_QDD, i] = x[X_QDD1, i]
             t += h
             d_old = d
             dd_old = dd
             s, sd, d, dd, u0, v0, a0 = s1, sd1, d1, dd1, u0_end, v0_end, a0_end
-            fs = gout[2]
-            ft = gout[3]
-            _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
+            fs = fs_end
+            ft = ft_end
+            _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
             track_episode(hs, d_old, dd_old, d, dd, h, tire_model, p)
 
         if event != EV_NONE:
@@ -411,20 +431,21 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
             ft_new = tire_law(d, dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ],
                               p)[0]
             for i in range(n):
-                qdd[i] -= coupling[i, 0] * (fs_new - fs) + coupling[i, 1] * (ft_new - ft)
-            a0 = _observe(coupling, fus, q, qd, qdd)[6]
+                x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs_new - fs)
+                                + modal[MODE_DEFLECTION, i] * (ft_new - ft))
+            a0 = _observe(modal, x, X_Q)[6]
             fs = fs_new
             ft = ft_new
             fs_rate = 0.0
             ft_rate = 0.0
-            _visit(acc, s, fs, ft, a0, _stress1(st_u, st_a, st_misc, q, qdd, fs, ft))
+            _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
             rung = 0
             if bottomed and stop_on_bottom:
                 status = BOTTOMED
                 metrics[M_FAIL_TIME] = t
                 break
         else:
-            rung = _next_rung(rung, ratio, rungs, log_rung)
+            rung = _next_rung(rung, ratio, rungs, rung_growth)
         if not (abs(u0) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
                 and abs(a0) < 1e300):
             finite = np.isfinite(u0) and np.isfinite(fs) and np.isfinite(ft) \

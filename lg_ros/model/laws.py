@@ -34,10 +34,18 @@ I_HYST = 15        # switch hysteresis h, m
 I_VIMP_MIN = 16
 I_SINK = 17        # v0, m/s
 I_BAND = 18        # settle band, -
-N_PARAMS = 19
+N_PARAMS = 19              # parameter_tuple lists every slot
 
 STRUT_EXTENSION_STOP, STRUT_FREE, STRUT_BOTTOM_STOP, STRUT_STOP_RELEASED = 0, 1, 2, 3
 LAW_NONE, LAW_LINEAR, LAW_HERTZ = 0, 1, 2   # LAW_NONE: not in contact (recorded only)
+
+
+@njit(cache=True, error_model='numpy')
+def parameter_tuple(p):
+    """The parameter vector (N_PARAMS,) as a tuple. The laws index either; a tuple is passed
+    by value, so the many per-step calls that take it cost no reference counting."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
+            p[13], p[14], p[15], p[16], p[17], p[18])
 
 
 @njit(cache=True, error_model='numpy')
