@@ -51,9 +51,10 @@ def check_table2_comparison(stdout: str) -> None:
     ratio = float(re.search(r'^ratio conventional/improved\s+(\S+)\s+0\.76$', stdout,
                             re.M).group(1))
     for name, peak in peaks.items():
-        # The printed peak comes from the integrator's own steps (MODEL.md §6), which the
-        # 1 ms samples interpolate: it is at least their maximum and close above it.
-        assert peak - 0.5 <= shown[name] <= peak * (1 + 1e-3) + 0.5, name
+        # The printed peak comes from the integrator's own steps (MODEL.md §6); the 1 ms
+        # samples interpolate between them, so either may be the higher, by the
+        # interpolation error of a step around the peak.
+        assert shown[name] == pytest.approx(peak, rel=1e-3), name
     assert ratio == pytest.approx(peaks['conventional'] / peaks['improved'], abs=5e-4)
     assert 0.3 < ratio < 1.5   # a real ratio, not the paper's constant echoed (nor nan)
 
