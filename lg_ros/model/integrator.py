@@ -81,24 +81,40 @@ def ladder_coefficients(modal, steps):
     return out
 
 
-@njit(cache=True, error_model='numpy')
-def _error_ratio(x, modal, h, tol_disp, tol_vel):
-    """Local error of a step against the tolerances: Bathe's end minus the trapezoidal
-    end from the same accelerations, on s, d, u0 (displacements) and their rates."""
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def _step_end(modal, x, h, tol_disp, tol_vel):
+    """The local error of a step against the tolerances, then _observe of its end, in one
+    pass over the modes. The error is Bathe's end minus the trapezoidal end from the same
+    accelerations, on s, d, u0 (displacements) and their rates."""
     ds = dd = du0 = dsd = ddd = dv0 = 0.0
+    s = sd = d = dd_ = u0 = v0 = a0 = stress = 0.0
     for i in range(x.shape[1]):
-        mean_acc = x[X_QDD, i] + x[X_QDD1, i]
-        eu = x[X_Q1, i] - (x[X_Q, i] + h * x[X_QD, i] + 0.25 * h * h * mean_acc)
-        ev = x[X_QD1, i] - (x[X_QD, i] + 0.5 * h * mean_acc)
-        ds += modal[MODE_STROKE, i] * eu
-        dd += modal[MODE_DEFLECTION, i] * eu
-        du0 += modal[MODE_FUSELAGE, i] * eu
-        dsd += modal[MODE_STROKE, i] * ev
-        ddd += modal[MODE_DEFLECTION, i] * ev
-        dv0 += modal[MODE_FUSELAGE, i] * ev
-    disp = max(abs(ds), abs(dd), abs(du0)) / tol_disp
-    rate = max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel
-    return max(disp, rate)
+        q = x[X_Q1, i]
+        qd = x[X_QD1, i]
+        qdd = x[X_QDD1, i]
+        mean_acc = x[X_QDD, i] + qdd
+        eu = q - (x[X_Q, i] + h * x[X_QD, i] + 0.25 * h * h * mean_acc)
+        ev = qd - (x[X_QD, i] + 0.5 * h * mean_acc)
+        bs = modal[MODE_STROKE, i]
+        bd = modal[MODE_DEFLECTION, i]
+        bf = modal[MODE_FUSELAGE, i]
+        ds += bs * eu
+        dd += bd * eu
+        du0 += bf * eu
+        dsd += bs * ev
+        ddd += bd * ev
+        dv0 += bf * ev
+        s += bs * q
+        sd += bs * qd
+        d += bd * q
+        dd_ += bd * qd
+        u0 += bf * q
+        v0 += bf * qd
+        a0 += bf * qdd
+        stress += modal[MODE_STRESS_U, i] * q + modal[MODE_STRESS_A, i] * qdd
+    ratio = max(max(abs(ds), abs(dd), abs(du0)) / tol_disp,
+                max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel)
+    return ratio, (s, sd, d, dd_, u0, v0, a0, stress)
 
 
 @njit(cache=True, error_model='numpy')
@@ -125,12 +141,9 @@ def _next_rung(rung, ratio, rungs, rung_growth):
 
 
 @njit(cache=True, error_model='numpy')
-def _stress1(modal, x, row, acc_row, stress_misc, fs, ft):
-    """The rod-1 mean stress at the modal state x[row] with acceleration x[acc_row]."""
-    stress = stress_misc[2] + stress_misc[0] * fs + stress_misc[1] * ft
-    for i in range(x.shape[1]):
-        stress += modal[MODE_STRESS_U, i] * x[row, i] + modal[MODE_STRESS_A, i] * x[acc_row, i]
-    return stress
+def _stress1(stress_misc, stress_modal, fs, ft):
+    """The rod-1 mean stress from its modal part (_observe) and the forces."""
+    return stress_misc[2] + stress_misc[0] * fs + stress_misc[1] * ft + stress_modal
 
 
 @njit(cache=True, error_model='numpy')
@@ -149,11 +162,13 @@ def _visit(acc, s, fs, ft, a0, sig1):
 
 
 @njit(cache=True, error_model='numpy')
-def _integrate(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new):
-    """Trapezoids of a^2 dt and of Fs ds (both clipped at 0) over one stage of length h."""
+def _accept(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new, ft_new, sig1):
+    """An accepted step of length h: trapezoids of a^2 dt and of Fs ds (both clipped at 0)
+    over it, then _visit of its end."""
     acc[_A_F1] += 0.5 * h * (a0_old * a0_old + a0_new * a0_new)
     acc[_A_WORK] += 0.5 * (max(fs_old, 0.0) + max(fs_new, 0.0)) * (max(s_new, 0.0)
                                                                    - max(s_old, 0.0))
+    _visit(acc, s_new, fs_new, ft_new, a0_new, sig1)
 
 
 @njit(cache=True, error_model='numpy')
@@ -250,20 +265,22 @@ def _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal,
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _observe(modal, x, row):
-    """(s, sd, d, dd, u0, v0, a0) of the modal state in rows row, row + 1, row + 2 of x, in
-    one pass over the modes."""
-    s = sd = d = dd = u0 = v0 = a0 = 0.0
+    """(s, sd, d, dd, u0, v0, a0, the modal part of the rod-1 stress) of the modal state in
+    rows row, row + 1, row + 2 of x, in one pass over the modes."""
+    s = sd = d = dd = u0 = v0 = a0 = stress = 0.0
     for i in range(x.shape[1]):
         q = x[row, i]
         qd = x[row + 1, i]
+        qdd = x[row + 2, i]
         s += modal[MODE_STROKE, i] * q
         sd += modal[MODE_STROKE, i] * qd
         d += modal[MODE_DEFLECTION, i] * q
         dd += modal[MODE_DEFLECTION, i] * qd
         u0 += modal[MODE_FUSELAGE, i] * q
         v0 += modal[MODE_FUSELAGE, i] * qd
-        a0 += modal[MODE_FUSELAGE, i] * x[row + 2, i]
-    return s, sd, d, dd, u0, v0, a0
+        a0 += modal[MODE_FUSELAGE, i] * qdd
+        stress += modal[MODE_STRESS_U, i] * q + modal[MODE_STRESS_A, i] * qdd
+    return s, sd, d, dd, u0, v0, a0, stress
 
 
 @njit(cache=True, error_model='numpy')
@@ -311,7 +328,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
 
     # Initial state (MODEL.md §4) and regimes.
     x[X_QDD] = 0.0
-    s, sd, d, dd, u0, v0, _ = _observe(modal, x, X_Q)
+    s, sd, d, dd, u0, v0, _, _ = _observe(modal, x, X_Q)
     hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, tire_model, p, p[I_SINK])
@@ -322,13 +339,14 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
         x[X_QDD, i] = (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * x[X_QD, i]
                        - modal[MODE_STIFFNESS, i] * x[X_Q, i] - modal[MODE_STROKE, i] * fs
                        - modal[MODE_DEFLECTION, i] * ft)
-    a0 = _observe(modal, x, X_Q)[6]
+    obs = _observe(modal, x, X_Q)
+    a0 = obs[6]
 
     acc = np.zeros(_N_ACC)
     acc[_A_MAX_STROKE] = -np.inf
     acc[_A_PEAK_FT] = -np.inf
     acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
+    _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft))
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     status = OK
     u0_hist[0] = u0
@@ -364,12 +382,12 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
         if it < 0:
             status = NEWTON_FAILED
             break
-        ratio = _error_ratio(x, modal, h, tol_disp, tol_vel)
+        ratio, end = _step_end(modal, x, h, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
             rung = _next_rung(rung, ratio, rungs, rung_growth)
             rejected += 1
             continue
-        s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(modal, x, X_Q1)
+        s1, sd1, d1, dd1 = end[0], end[1], end[2], end[3]
         theta, event, target, col, level = detect_event(hs, tire_model, p, s, sd, d, dd, s1,
                                                         sd1, d1, dd1, h)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
@@ -383,7 +401,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
                 if it < 0:
                     status = NEWTON_FAILED
                     break
-                s1, sd1, d1, dd1, u0_end, v0_end, a0_end = _observe(modal, x, X_Q1)
+                end = _observe(modal, x, X_Q1)
                 if h <= SHORTEST_SUBSTEP * ladder_h[0]:
                     h = 0.0
                 in_a_row = 0
@@ -400,12 +418,13 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
             # Accept the (sub)step. Objectives use its end point only: the trapezoidal
             # mid stage rings on the stiff relaxation modes that the BDF stage removes.
             k_first = k_next
-            k_next = _sample_fuselage(k_next, n_out, dt_out, t, h, (u0, v0, u0_end, v0_end),
+            k_next = _sample_fuselage(k_next, n_out, dt_out, t, h, (u0, v0, end[4], end[5]),
                                       u0_hist)
             if rec_every > 0:
                 _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal,
                                 shapes, p, work)
-            _integrate(acc, h, a0, a0_end, s, s1, fs, fs_end)
+            _accept(acc, h, a0, end[6], s, end[0], fs, fs_end, ft_end,
+                    _stress1(stress_misc, end[7], fs_end, ft_end))
             fs_rate = (fs_end - fs) / h
             ft_rate = (ft_end - ft) / h
             for i in range(n):
@@ -415,10 +434,9 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
             t += h
             d_old = d
             dd_old = dd
-            s, sd, d, dd, u0, v0, a0 = s1, sd1, d1, dd1, u0_end, v0_end, a0_end
+            s, sd, d, dd, u0, v0, a0 = end[0], end[1], end[2], end[3], end[4], end[5], end[6]
             fs = fs_end
             ft = ft_end
-            _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
             track_episode(hs, d_old, dd_old, d, dd, h, tire_model, p)
 
         if event != EV_NONE:
@@ -433,12 +451,13 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
             for i in range(n):
                 x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs_new - fs)
                                 + modal[MODE_DEFLECTION, i] * (ft_new - ft))
-            a0 = _observe(modal, x, X_Q)[6]
+            obs = _observe(modal, x, X_Q)
+            a0 = obs[6]
             fs = fs_new
             ft = ft_new
             fs_rate = 0.0
             ft_rate = 0.0
-            _visit(acc, s, fs, ft, a0, _stress1(modal, x, X_Q, X_QDD, stress_misc, fs, ft))
+            _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft))
             rung = 0
             if bottomed and stop_on_bottom:
                 status = BOTTOMED
