@@ -146,3 +146,29 @@ def test_structure_matches_the_references_own_build(baseline: GearParams, model:
     u, a, fs = rng.normal(size=(st.n, 5)) * 1e-3, rng.normal(size=(st.n, 5)), rng.normal(size=5)
     ours = st.stress1_u @ u + st.stress1_a @ a + st.stress1_g[0] * fs + st.stress1_0
     assert np.allclose(ours, own.stress1(u, a, fs), rtol=1e-10)
+
+
+@pytest.mark.parametrize('model', MODELS)
+def test_modal_form_diagonalises_the_structure(baseline: GearParams, model: str) -> None:
+    """The integrator's modes: M-orthonormal, and M, C, K all diagonal in them."""
+    from lg_ros.model.structure import modal_form
+    st = build_structure(baseline, model)
+    form = modal_form(st)
+    phi = form.shapes
+    assert np.allclose(phi.T @ st.mass @ phi, np.eye(st.n), atol=1e-12)
+    assert np.allclose(form.to_modal @ phi, np.eye(st.n), atol=1e-12)
+    for matrix, diagonal in ((st.damping, form.damping), (st.stiffness, form.stiffness)):
+        scale = max(np.abs(matrix).max(), 1.0)
+        assert np.allclose(phi.T @ matrix @ phi, np.diag(diagonal), atol=1e-9 * scale)
+    assert np.allclose(phi @ form.gravity, np.linalg.solve(st.mass, st.gravity))
+    assert np.allclose(form.coupling, phi.T @ st.coupling)
+
+
+def test_modal_form_refuses_a_non_classical_damping(baseline: GearParams) -> None:
+    from dataclasses import replace
+    from lg_ros.model.structure import modal_form
+    st = build_structure(baseline, 'flexible')
+    damping = st.damping.copy()
+    damping[0, 0] += 1e3 * np.abs(damping).max()      # a dashpot on the fuselage node only
+    with pytest.raises(ValueError, match='not classically damped'):
+        modal_form(replace(st, damping=damping))
