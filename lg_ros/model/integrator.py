@@ -83,38 +83,21 @@ def ladder_coefficients(modal, steps):
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _step_end(modal, x, h, tol_disp, tol_vel):
-    """The local error of a step against the tolerances, then _observe of its end, in one
-    pass over the modes. The error is Bathe's end minus the trapezoidal end from the same
-    accelerations, on s, d, u0 (displacements) and their rates."""
-    ds = dd = du0 = dsd = ddd = dv0 = 0.0
-    s = sd = d = dd_ = u0 = v0 = a0 = stress = 0.0
-    for i in range(x.shape[1]):
-        q = x[X_Q1, i]
-        qd = x[X_QD1, i]
-        qdd = x[X_QDD1, i]
-        mean_acc = x[X_QDD, i] + qdd
-        eu = q - (x[X_Q, i] + h * x[X_QD, i] + 0.25 * h * h * mean_acc)
-        ev = qd - (x[X_QD, i] + 0.5 * h * mean_acc)
-        bs = modal[MODE_STROKE, i]
-        bd = modal[MODE_DEFLECTION, i]
-        bf = modal[MODE_FUSELAGE, i]
-        ds += bs * eu
-        dd += bd * eu
-        du0 += bf * eu
-        dsd += bs * ev
-        ddd += bd * ev
-        dv0 += bf * ev
-        s += bs * q
-        sd += bs * qd
-        d += bd * q
-        dd_ += bd * qd
-        u0 += bf * q
-        v0 += bf * qd
-        a0 += bf * qdd
-        stress += modal[MODE_STRESS_U, i] * q + modal[MODE_STRESS_A, i] * qdd
-    ratio = max(max(abs(ds), abs(dd), abs(du0)) / tol_disp,
-                max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel)
-    return ratio, (s, sd, d, dd_, u0, v0, a0, stress)
+    """The local error of a step against the tolerances, and _observe of its end, in one
+    call. The error is Bathe's end minus the trapezoidal end from the same accelerations,
+    on s, d, u0 (displacements) and their rates."""
+    n = x.shape[1]
+    disp = rate = 0.0
+    for r in (MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE):
+        eu = ev = 0.0
+        for i in range(n):
+            mean_acc = x[X_QDD, i] + x[X_QDD1, i]
+            eu += modal[r, i] * (x[X_Q1, i] - x[X_Q, i] - h * x[X_QD, i]
+                                 - 0.25 * h * h * mean_acc)
+            ev += modal[r, i] * (x[X_QD1, i] - x[X_QD, i] - 0.5 * h * mean_acc)
+        disp = max(disp, abs(eu))
+        rate = max(rate, abs(ev))
+    return max(disp / tol_disp, rate / tol_vel), _observe(modal, x, X_Q1)
 
 
 @njit(cache=True, error_model='numpy')
