@@ -43,6 +43,7 @@ install: interfaces
 	$(BIN)/python setup.py --quiet build --build-base $(BUILD) install --prefix $(VENV) \
 	  --single-version-externally-managed --record $(VENV)/lg_ros-files.txt >/dev/null
 	ln -sf ../lib/lg_ros/lg $(BIN)/lg
+	$(BIN)/python -c 'from lg_ros.model import warm_up; print(f"drop model compiled (numba cache) in {warm_up():.0f} s")'
 
 # npm packages of the browser and Foxglove-client tests (package.json + package-lock.json),
 # installed exactly as locked into build/node/node_modules; no install scripts are needed

@@ -6,6 +6,7 @@ objectives are bit-identical whichever way it is simulated.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
@@ -315,3 +316,16 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
     u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
     core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP, TOL_DISPLACEMENT,
                     TOL_VELOCITY, True, metrics, status)
+
+
+def warm_up(params: GearParams | None = None, model: str = 'flexible',
+            tire_model: str | None = None) -> float:
+    """Compile, or load from numba's cache, both compiled paths (simulate_drop's and
+    evaluate_designs') and return the seconds it took. `make install` runs it, so that the
+    first drop of a run does not pay for compiling (about a minute of CPU)."""
+    from lg_ros.model.params import load_gear_params
+    gear = load_gear_params() if params is None else params
+    started = time.perf_counter()
+    simulate_drop(gear, model=model, tire_model=tire_model)
+    evaluate_designs(gear, np.array([gear.design]), model, tire_model)
+    return time.perf_counter() - started

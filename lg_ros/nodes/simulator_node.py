@@ -28,7 +28,7 @@ from visualization_msgs.msg import MarkerArray
 from lg_ros.errors import ConfigError
 from lg_ros.model import (METRIC_NAMES, MODELS, PARAM_NAMES, STEP, TIRE_MODELS, GearParams,
                           evaluate_designs, gear_params_from_dict, load_gear_params,
-                          simulate_drop, validate_designs)
+                          simulate_drop, validate_designs, warm_up)
 from lg_ros.nodes.acked import AckedPublisher
 from lg_ros.nodes.conversions import MAX_DROP_ID, drop_result_msg, series_messages
 from lg_ros.nodes.diagnostics import ERROR, OK, WARN, Health, NodeDiagnostics, Rate
@@ -190,11 +190,8 @@ class SimulatorNode(Node):
 
     def _warm_up(self) -> None:
         """Compile (or load from numba's cache) both code paths before the first request."""
-        started = time.perf_counter()
         s = self.settings
-        simulate_drop(s.gear, model=s.model, tire_model=s.tire_model, dt_out=s.dt_out)
-        evaluate_designs(s.gear, np.array([s.gear.design]), s.model, s.tire_model)
-        self.get_logger().info(f'model ready in {time.perf_counter() - started:.1f} s')
+        self.get_logger().info(f'model ready in {warm_up(s.gear, s.model, s.tire_model):.1f} s')
 
     def _start_live_view(self, port: int, host: str):
         """Mirror the published topics to a Foxglove WebSocket server (port 0: none)."""
