@@ -1,4 +1,4 @@
-"""Bathe's composite step for  M u'' + C u' + K u = F_g - B g(B^T u, B^T u').
+"""Bathe's composite step for  M u'' + C u' + K u = F_g - B g(B^T u, B^T u'), in modes.
 
 A trapezoidal half step, then a 3-point backward difference over the whole step: second
 order and L-stable. Why not plain trapezoidal: in the flexible model the strut's oil damper
@@ -7,10 +7,12 @@ modes of 1e5 1/s; the trapezoidal rule keeps them ringing step to step (the stru
 alternates by tens of kN), while the backward difference annihilates them like the true
 dynamics does.
 
-M, C, K are design-independent, so the stage matrices of a step size are inverted once per
-gear. The nonlinear forces g = [Fs, Ft] enter through f = -B g, which makes every stage's
-end state affine in g:  z = z_lin - b Q g,  zdot = zdot_lin - c Q g  (Q = B^T S^-1 B, 2x2).
-Newton therefore solves for 2 unknowns per stage, whatever the number of DOF.
+The step runs in the structure's modal coordinates (lg_ros.model.structure.modal_form): M, C
+and K are diagonal there, so a stage's linear solve is one division per mode and a step of
+any size costs O(n), the located sub-steps of a switch included. The nonlinear forces
+g = [Fs, Ft] enter through f = -Bm g, which makes every stage's end state affine in g:
+z = z_lin - b Q g, zdot = zdot_lin - c Q g  (Q = Bm^T S^-1 Bm, 2x2). Newton therefore
+solves for 2 unknowns per stage, whatever the number of DOF.
 """
 from __future__ import annotations
 
@@ -23,37 +25,55 @@ NEWTON_MAX_ITER = 40
 NEWTON_RTOL = 1e-10        # force residual tolerance, relative to P0*A
 NEWTON_STALL_RTOL = 1e-7   # accepted when round-off stops the descent above NEWTON_RTOL
 
+# Rows of a structure's modal array (N_MODE_ROWS, n): the diagonal damping, stiffness and
+# gravity of its modes, the modal coupling Bm (stroke and tire-deflection columns as rows),
+# the fuselage row of the mode shapes, and the modal coefficients of the rod-1 mean stress.
+(MODE_DAMPING, MODE_STIFFNESS, MODE_GRAVITY, MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE,
+ MODE_STRESS_U, MODE_STRESS_A) = range(8)
+N_MODE_ROWS = 8
+# Rows of the modal state array (N_STATE_ROWS, n): a step's start, mid point and end.
+X_Q, X_QD, X_QDD, X_QM, X_QDM, X_QDDM, X_Q1, X_QD1, X_QDD1 = range(9)
+N_STATE_ROWS = 9
 
-@njit(cache=True)
-def step_matrices(mass, damping, stiffness, gravity, coupling, h):
-    """Stage operators of a step h, packed transposed in one array ops (2, 2n + 5, n).
+# Array arguments cost the compiled calls an atomic reference count each, so the per-step
+# functions take the state, the modal data and the coefficients as three 2-D/3-D arrays, and
+# the law parameters as a tuple (laws.parameter_tuple), which is passed by value.
 
-    Stage 0, trapezoidal over h/2 with S0 = M + h/4 C + h^2/16 K: rows [:n] = (S0^-1 C)^T,
-    [n:2n] = (S0^-1 K)^T, [2n] = S0^-1 F_g, [2n+1:2n+3] = (S0^-1 B)^T, [2n+3:2n+5, :2] =
-    Q0 = B^T S0^-1 B. Stage 1, BDF over (0, h/2, h) with c = 3/h, S1 = c^2 M + c C + K: the
-    same with S1^-1 M and S1^-1 C. Transposed, so the matrix-vector products run along rows.
+
+@njit(cache=True, error_model='numpy')
+def stage_coefficients(modal, h, out):
+    """Fill out (2, n + 4) with the stage operators of a step h.
+
+    Stage 0, trapezoidal over h/2: out[0, :n] = 1 / (1 + h/4 c_i + h^2/16 k_i), the modal
+    inverse of S0 = M + h/4 C + h^2/16 K. Stage 1, BDF over (0, h/2, h) with c3 = 3/h:
+    out[1, :n] = 1 / (c3^2 + c3 c_i + k_i). out[stage, n:] = Q = Bm^T S^-1 Bm, row-major.
     """
-    n = mass.shape[0]
-    ops = np.zeros((2, 2 * n + 5, n))
+    n = modal.shape[1]
     h1 = 0.5 * h
+    b = 0.25 * h1 * h1
+    c = 0.5 * h1
     c3 = 3.0 / h
+    for i in range(n):
+        damping = modal[MODE_DAMPING, i]
+        stiffness = modal[MODE_STIFFNESS, i]
+        out[0, i] = 1.0 / (1.0 + c * damping + b * stiffness)
+        out[1, i] = 1.0 / (c3 * c3 + c3 * damping + stiffness)
     for stage in range(2):
-        if stage == 0:
-            inv = np.linalg.inv(mass + 0.5 * h1 * damping + 0.25 * h1 * h1 * stiffness)
-            first, second = inv @ damping, inv @ stiffness
-        else:
-            inv = np.linalg.inv(c3 * c3 * mass + c3 * damping + stiffness)
-            first, second = inv @ mass, inv @ damping
-        pm = inv @ coupling
-        ops[stage, :n, :] = first.T
-        ops[stage, n:2 * n, :] = second.T
-        ops[stage, 2 * n, :] = inv @ gravity
-        ops[stage, 2 * n + 1:2 * n + 3, :] = pm.T
-        ops[stage, 2 * n + 3:, :2] = coupling.T @ pm
-    return ops
+        q00 = q01 = q11 = 0.0
+        for i in range(n):
+            w = out[stage, i]
+            bs = modal[MODE_STROKE, i]
+            bd = modal[MODE_DEFLECTION, i]
+            q00 += bs * w * bs
+            q01 += bs * w * bd
+            q11 += bd * w * bd
+        out[stage, n] = q00
+        out[stage, n + 1] = q01
+        out[stage, n + 2] = q01
+        out[stage, n + 3] = q11
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contact, law, ch, p):
     w0 = q00 * g0 + q01 * g1
     w1 = q10 * g0 + q11 * g1
@@ -62,7 +82,7 @@ def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contac
     return g0 - fs, g1 - ft, fs_s * b + fs_sd * c, ft_d * b + ft_dd * c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, law, ch, p,
            scale):
     """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g.
@@ -107,83 +127,77 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
     return iterations, g0, g1
 
 
-@njit(cache=True, fastmath={'reassoc', 'contract'})
-def _coupled(coupling, x0, dx, kx, xd0, dxd, kxd):
-    """The strut and tire coordinates B^T x and their rates B^T xd of a stage's linear
-    predictor, x = x0 + kx*dx and xd = xd0 + kxd*dxd: what the 2-unknown Newton solves on."""
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def _coupled(modal, x, row, drow, kx, vrow, dvrow, kv):
+    """The stroke and tire deflection Bm^T q and their rates Bm^T qd of a stage's linear
+    predictor, q = x[row] + kx*x[drow] and qd = x[vrow] + kv*x[dvrow]: what the 2-unknown
+    Newton solves on."""
     zl0 = zl1 = zdl0 = zdl1 = 0.0
-    for i in range(x0.shape[0]):
-        x = x0[i] + kx * dx[i]
-        xd = xd0[i] + kxd * dxd[i]
-        zl0 += coupling[i, 0] * x
-        zl1 += coupling[i, 1] * x
-        zdl0 += coupling[i, 0] * xd
-        zdl1 += coupling[i, 1] * xd
+    for i in range(x.shape[1]):
+        q = x[row, i] + kx * x[drow, i]
+        qd = x[vrow, i] + kv * x[dvrow, i]
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
     return zl0, zl1, zdl0, zdl1
 
 
-@njit(cache=True, fastmath={'reassoc', 'contract'})
-def advance(u, v, a, g0, g1, dg_prev0, dg_prev1, h, mats, coupling, rs, contact, law, ch, p,
-            scale, um, vm, am, u1, v1, a1, gout):
-    """One composite step of length h from (u, v, a) with forces g (dg_prev: their change
-    over the previous step, to predict the Newton start).
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, law, ch, p,
+            scale):
+    """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces g
+    (dg_prev: their change over the previous step, to predict the Newton start); coefs[row]
+    are the step's stage_coefficients.
 
-    Writes the mid point (um, vm, am), the end (u1, v1, a1) and gout = [Fs_m, Ft_m, Fs, Ft].
-    Returns the Newton iterations of both stages, or -1 if either failed.
+    Writes the mid point x[X_QM:X_QDDM + 1] and the end x[X_Q1:X_QDD1 + 1]. Returns (Newton
+    iterations of both stages or -1 if either failed, Fs_m, Ft_m, Fs, Ft).
     """
-    n = u.shape[0]
+    n = x.shape[1]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
     for i in range(n):
-        um[i] = u[i] + h1 * v[i] + b * a[i]
-        vm[i] = v[i] + c * a[i]
-    for i in range(n):
-        am[i] = mats[0, 2 * n, i]
-    for j in range(n):
-        vj = vm[j]
-        uj = um[j]
-        for i in range(n):
-            am[i] -= mats[0, j, i] * vj + mats[0, n + j, i] * uj
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, um, am, b, vm, am, c)
-    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, mats[0, 2 * n + 3, 0],
-                           mats[0, 2 * n + 3, 1], mats[0, 2 * n + 4, 0], mats[0, 2 * n + 4, 1],
-                           g0 + 0.5 * dg_prev0, g1 + 0.5 * dg_prev1, rs, contact, law, ch, p,
-                           scale)
+        um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
+        vm = x[X_QD, i] + c * x[X_QDD, i]
+        x[X_QM, i] = um
+        x[X_QDM, i] = vm
+        x[X_QDDM, i] = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
+                                           - modal[MODE_STIFFNESS, i] * um)
+    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_QM, X_QDDM, b, X_QDM, X_QDDM, c)
+    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, coefs[row, 0, n], coefs[row, 0, n + 1],
+                           coefs[row, 0, n + 2], coefs[row, 0, n + 3], g0 + 0.5 * dg_prev0,
+                           g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
     if it1 < 0:
-        return -1
+        return -1, g0, g1, g0, g1
     for i in range(n):
-        acc = am[i] - mats[0, 2 * n + 1, i] * gm0 - mats[0, 2 * n + 2, i] * gm1
-        am[i] = acc
-        um[i] += b * acc
-        vm[i] += c * acc
-    # Stage 2, BDF over (t, t + h/2, t + h): v1 = pv + c3 u1, a1 = pa + c3 v1.
+        acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                 + modal[MODE_DEFLECTION, i] * gm1)
+        x[X_QDDM, i] = acc
+        x[X_QM, i] += b * acc
+        x[X_QDM, i] += c * acc
+    # Stage 2, BDF over (t, t + h/2, t + h): qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
     c2 = -4.0 / h
     c3 = 3.0 / h
     for i in range(n):
-        v1[i] = c1 * u[i] + c2 * um[i]     # pv
-        a1[i] = c1 * v[i] + c2 * vm[i]     # pa
-        u1[i] = mats[1, 2 * n, i]
-    for j in range(n):
-        wj = a1[j] + c3 * v1[j]
-        pj = v1[j]
-        for i in range(n):
-            u1[i] -= mats[1, j, i] * wj + mats[1, n + j, i] * pj
-    zl0, zl1, zdl0, zdl1 = _coupled(coupling, u1, u1, 0.0, v1, u1, c3)
-    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, mats[1, 2 * n + 3, 0],
-                           mats[1, 2 * n + 3, 1], mats[1, 2 * n + 4, 0], mats[1, 2 * n + 4, 1],
+        pv = c1 * x[X_Q, i] + c2 * x[X_QM, i]
+        pa = c1 * x[X_QD, i] + c2 * x[X_QDM, i]
+        x[X_QD1, i] = pv
+        x[X_QDD1, i] = pa
+        x[X_Q1, i] = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa
+                                         - (c3 + modal[MODE_DAMPING, i]) * pv)
+    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_Q1, X_Q1, 0.0, X_QD1, X_Q1, c3)
+    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, coefs[row, 1, n],
+                           coefs[row, 1, n + 1], coefs[row, 1, n + 2], coefs[row, 1, n + 3],
                            2.0 * gm0 - g0, 2.0 * gm1 - g1, rs, contact, law, ch, p, scale)
     if it2 < 0:
-        return -1
+        return -1, gm0, gm1, g0, g1
     for i in range(n):
-        x = u1[i] - mats[1, 2 * n + 1, i] * ge0 - mats[1, 2 * n + 2, i] * ge1
-        u1[i] = x
-        v1[i] += c3 * x
-        a1[i] += c3 * v1[i]
-    gout[0] = gm0
-    gout[1] = gm1
-    gout[2] = ge0
-    gout[3] = ge1
-    return it1 + it2
+        q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                             + modal[MODE_DEFLECTION, i] * ge1)
+        x[X_Q1, i] = q
+        x[X_QD1, i] += c3 * q
+        x[X_QDD1, i] += c3 * x[X_QD1, i]
+    return it1 + it2, gm0, gm1, ge0, ge1

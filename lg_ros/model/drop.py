@@ -6,18 +6,20 @@ objectives are bit-identical whichever way it is simulated.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
 
 from lg_ros.errors import DesignError
+from lg_ros.model import bathe
 from lg_ros.model import integrator as core
 from lg_ros.model import laws
 from lg_ros.model.design import DESIGN_NAMES, check_design, validate_designs
 from lg_ros.model.params import GearParams
 from lg_ros.model.structure import MODELS, Structure, build_structure, initial_displacement, \
-    rod_stresses
+    modal_form, rod_stresses
 
 TIRE_MODELS: tuple[str, str, str] = ('linear', 'hertz', 'hybrid')
 TIRE_MODE_NAMES: tuple[str, str, str] = ('none', 'linear', 'hertz')   # tire_mode: 0 = no contact
@@ -39,7 +41,8 @@ STEP = 1e-3
 # was 0.077 s off on some designs, against 0.003 s here); at 1e-2 m/s instead of 1e-4 on
 # the rates, F3 of the flexible Table-3 corner +--+ was 1.1 % off.
 MIN_STEP = 25e-6
-STEP_RUNGS = 11
+LADDER_RATIO = 2.0 ** 0.5
+STEP_RUNGS = 21
 TOL_DISPLACEMENT = 1e-7    # m, on the stroke, tire deflection and fuselage displacement
 TOL_VELOCITY = 1e-4        # m/s, on their rates
 
@@ -103,26 +106,32 @@ def _design_rows(p: GearParams, designs: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class _Problem:
     """Everything the integrator needs about one gear and model, design aside: the
-    integrator's gear tuple (core.G_*), with the stage matrices of every step size."""
+    integrator's gear tuple (core.G_*), with the stage coefficients of every step size."""
     structure: Structure
     gear: tuple
 
 
 def _problem(p: GearParams, model: str, steps: np.ndarray) -> _Problem:
     st = build_structure(p, model)
-    mass, damping, stiffness = (np.ascontiguousarray(m) for m in (st.mass, st.damping,
-                                                                   st.stiffness))
-    gravity, coupling = st.gravity.copy(), np.ascontiguousarray(st.coupling)
-    ladder = core.ladder_matrices(mass, damping, stiffness, gravity, coupling, steps)
-    gear = (mass, damping, stiffness, gravity, coupling, np.linalg.inv(st.mass) @ coupling,
-            st.stress1_u.copy(), st.stress1_a.copy(),
-            np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]), ladder, steps)
+    form = modal_form(st)
+    modal = np.empty((bathe.N_MODE_ROWS, st.n))
+    modal[bathe.MODE_DAMPING] = form.damping
+    modal[bathe.MODE_STIFFNESS] = form.stiffness
+    modal[bathe.MODE_GRAVITY] = form.gravity
+    modal[bathe.MODE_STROKE] = form.coupling[:, 0]
+    modal[bathe.MODE_DEFLECTION] = form.coupling[:, 1]
+    modal[bathe.MODE_FUSELAGE] = form.shapes[0]
+    modal[bathe.MODE_STRESS_U] = form.shapes.T @ st.stress1_u
+    modal[bathe.MODE_STRESS_A] = form.shapes.T @ st.stress1_a
+    gear = (modal, np.ascontiguousarray(form.shapes), np.ascontiguousarray(form.to_modal),
+            np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]),
+            core.ladder_coefficients(modal, steps), steps)
     return _Problem(st, gear)
 
 
 def step_ladder() -> np.ndarray:
-    """The integrator's step sizes, MIN_STEP * 2^k, k < STEP_RUNGS."""
-    return MIN_STEP * 2.0 ** np.arange(STEP_RUNGS)
+    """The integrator's step sizes, MIN_STEP * LADDER_RATIO^k, k < STEP_RUNGS."""
+    return MIN_STEP * LADDER_RATIO ** np.arange(STEP_RUNGS)
 
 
 def _objectives(metrics: np.ndarray) -> np.ndarray:
@@ -307,3 +316,16 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
     u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
     core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP, TOL_DISPLACEMENT,
                     TOL_VELOCITY, True, metrics, status)
+
+
+def warm_up(params: GearParams | None = None, model: str = 'flexible',
+            tire_model: str | None = None) -> float:
+    """Compile, or load from numba's cache, both compiled paths (simulate_drop's and
+    evaluate_designs') and return the seconds it took. `make install` runs it, so that the
+    first drop of a run does not pay for compiling (about a minute of CPU)."""
+    from lg_ros.model.params import load_gear_params
+    gear = load_gear_params() if params is None else params
+    started = time.perf_counter()
+    simulate_drop(gear, model=model, tire_model=tire_model)
+    evaluate_designs(gear, np.array([gear.design]), model, tire_model)
+    return time.perf_counter() - started

@@ -14,7 +14,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from lg_ros.model.bathe import advance, step_matrices
+from lg_ros.model.bathe import (MODE_DEFLECTION, MODE_STROKE, X_Q, X_Q1, X_QD, X_QD1, advance,
+                                stage_coefficients)
 from lg_ros.model.laws import (I_CSTOP, I_HYST, I_KSTOP, I_LN, I_SMAX, I_VIMP_MIN, LAW_HERTZ,
                                LAW_LINEAR, STRUT_BOTTOM_STOP, STRUT_EXTENSION_STOP, STRUT_FREE,
                                STRUT_STOP_RELEASED, extension_stop_contact)
@@ -40,29 +41,30 @@ LOCATE_MAX_ITER = 40       # regula falsi iterations to locate a switch
 LOCATE_TOL = 1e-12         # m: located when |s - level| or |d - level| is below this
 
 
-@njit(cache=True)
-def z_of(coupling, x, col):
-    """Column col of B^T x: the stroke (0) or the tire deflection (1) of state x."""
+@njit(cache=True, error_model='numpy')
+def z_of(modal, x, row, col):
+    """The stroke (col 0) or the tire deflection (col 1) of the modal vector x[row]."""
+    coupling_row = MODE_STROKE if col == 0 else MODE_DEFLECTION
     acc = 0.0
-    for i in range(x.shape[0]):
-        acc += coupling[i, col] * x[i]
+    for i in range(x.shape[1]):
+        acc += modal[coupling_row, i] * x[row, i]
     return acc
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def stop_branch(s, sd, p):
     """The extension-stop regime at (s, sd): pushing, or released (MODEL.md §3)."""
     return STRUT_EXTENSION_STOP if extension_stop_contact(s, sd, p) < 0.0 else STRUT_STOP_RELEASED
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def strut_regime(s, sd, p):
     if s <= 0.0:
         return stop_branch(s, sd, p)
     return STRUT_FREE if s <= p[I_SMAX] else STRUT_BOTTOM_STOP
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def initial_state(hs, d, tire_model, p, sink):
     """The regime at touchdown: tire in contact, the first impact episode begins."""
     hs[HS_CONTACT] = 1.0
@@ -75,14 +77,14 @@ def initial_state(hs, d, tire_model, p, sink):
     hs[HS_FLEW] = 0.0
 
 
-@njit(cache=True)
-def _event_value(coupling, u, v, col, p):
+@njit(cache=True, error_model='numpy')
+def _event_value(modal, x, row, vrow, col, p):
     if col < COL_STOP_CONTACT:
-        return z_of(coupling, u, col)
-    return extension_stop_contact(z_of(coupling, u, 0), z_of(coupling, v, 0), p)
+        return z_of(modal, x, row, col)
+    return extension_stop_contact(z_of(modal, x, row, 0), z_of(modal, x, vrow, 0), p)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _crossing(x0, xd0, x1, xd1, h, level):
     """Where in [0, 1] the cubic Hermite interpolant of x over a step crosses level.
 
@@ -107,7 +109,7 @@ def _crossing(x0, xd0, x1, xd1, h, level):
     return th
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
     """The earliest switch in a step from (s, sd, d, dd) to (s1, sd1, d1, dd1).
 
@@ -160,38 +162,40 @@ def detect_event(hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h):
     return theta, event, target, col, level
 
 
-@njit(cache=True)
-def locate_switch(gear, theta, full_h, col, level, u, v, a, fs, ft, fs_rate, ft_rate, hs, p,
-                  scale, um, vm, am, u1, v1, a1, gout):
+@njit(cache=True, error_model='numpy')
+def locate_switch(x, coefs, row, modal, theta, full_h, col, level, fs, ft, fs_rate, ft_rate,
+                  hs, p, scale):
     """Advance with the old law to the zero of the switching function inside the step.
 
     Regula falsi (Illinois) on the step fraction, from the first guess theta, since the
-    force after a switch depends on where it happens. On entry u1, v1 hold the end of the
-    full step. Leaves the located sub-step in u1, v1, a1, gout and returns (Newton
-    iterations of its last trial or -1, its length, trials).
+    force after a switch depends on where it happens. The sub-steps' stage coefficients go
+    to coefs[row]. On entry x[X_Q1], x[X_QD1] hold the end of the full step. Leaves the
+    located sub-step in x and returns (Newton iterations of its last trial or -1, its
+    length, trials, Fs_m, Ft_m, Fs, Ft).
     """
-    mass, damping, stiffness, gravity, coupling = gear[0], gear[1], gear[2], gear[3], gear[4]
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
     ch = hs[HS_C_HERTZ]
     th_lo, th_hi = 0.0, 1.0
-    f_lo = _event_value(coupling, u, v, col, p) - level
-    f_hi = _event_value(coupling, u1, v1, col, p) - level
+    f_lo = _event_value(modal, x, X_Q, X_QD, col, p) - level
+    f_hi = _event_value(modal, x, X_Q1, X_QD1, col, p) - level
     tol = LOCATE_TOL if col < COL_STOP_CONTACT else LOCATE_TOL * p[I_KSTOP]
     side = 0
     it = 0
     h = theta * full_h
     trials = 0
+    forces = (fs, ft, fs, ft)
     for _ in range(LOCATE_MAX_ITER):
         h = theta * full_h
-        mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
-        it = advance(u, v, a, fs, ft, fs_rate * h, ft_rate * h, h, mats, coupling, rs, contact,
-                     law, ch, p, scale, um, vm, am, u1, v1, a1, gout)
+        stage_coefficients(modal, h, coefs[row])
+        it, gm0, gm1, ge0, ge1 = advance(x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h,
+                                         h, rs, contact, law, ch, p, scale)
+        forces = (gm0, gm1, ge0, ge1)
         trials += 1
         if it < 0:
             break
-        f_mid = _event_value(coupling, u1, v1, col, p) - level
+        f_mid = _event_value(modal, x, X_Q1, X_QD1, col, p) - level
         if abs(f_mid) <= tol or th_hi - th_lo <= 1e-13:
             break
         if (f_mid > 0.0) == (f_hi > 0.0):
@@ -205,10 +209,10 @@ def locate_switch(gear, theta, full_h, col, level, u, v, a, fs, ft, fs_rate, ft_
                 f_hi *= 0.5
             side = -1
         theta = th_lo - f_lo * (th_hi - th_lo) / (f_hi - f_lo)
-    return it, h, trials
+    return it, h, trials, forces[0], forces[1], forces[2], forces[3]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd):
     """The regime after a located switch at (s, sd, d, dd). Returns 1 if the tire law
     changed from the impact law to the linear one (a hybrid law switch), else 0."""
@@ -236,7 +240,7 @@ def apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd):
     return 0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def hermite_extreme(d0, dd0, d1, dd1, h):
     """Value at the interior stationary point of the cubic Hermite interpolant of d over a
     step (d0, dd0) -> (d1, dd1), or d1 if dd keeps its sign. Keeps running maxima and
@@ -263,7 +267,7 @@ def hermite_extreme(d0, dd0, d1, dd1, h):
             + (t3 - t2) * m1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def track_episode(hs, d0, dd0, d, dd, h, tire_model, p):
     """Force-neutral hybrid-episode bookkeeping over a step ending at d (MODEL.md §3).
 

@@ -1,13 +1,14 @@
 """The compiled drop integrator shared by `simulate_drop` and `evaluate_designs`.
 
-Steps: Bathe's composite step (lg_ros.model.bathe) on a ladder of step sizes h_min * 2^k.
-Each rung's stage matrices are inverted once per gear, since M, C, K do not depend on the
-design. The local error of every step is estimated as the difference between the step's
-end and the trapezoidal (average-acceleration) end from the same two accelerations, both
-second order, so their gap is O(h^3); it is measured on the stroke, the tire deflection and
-the fuselage displacement and their rates, against tolerances that are parameters. A step
-whose error passes the tolerance is redone one rung lower; a step well inside it lets the
-next one climb a rung. After touchdown and every switch the ladder starts again at its
+Steps: Bathe's composite step (lg_ros.model.bathe) in the structure's modal coordinates,
+on a geometric ladder of step sizes h_min * r^k whose stage coefficients are computed once
+per gear, since M, C, K do not depend on the design. The local error of every step is
+estimated as the difference between the step's end and the trapezoidal
+(average-acceleration) end from the same two accelerations, both second order, so their gap
+is O(h^3); it is measured on the stroke, the tire deflection and the fuselage displacement
+and their rates, against tolerances that are parameters. The next rung is the highest whose
+predicted error, ratio * (h_new / h)^3, stays under SAFETY; a step whose error passes the
+tolerance is redone lower. After touchdown and every switch the ladder starts again at its
 bottom rung, where a force jump sets the rods ringing at kHz.
 
 Non-smooth points are located inside the step and the step is split there
@@ -23,13 +24,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from lg_ros.model.bathe import advance, step_matrices
+from lg_ros.model.bathe import (MODE_DAMPING, MODE_DEFLECTION, MODE_FUSELAGE, MODE_GRAVITY,
+                                MODE_STIFFNESS, MODE_STRESS_A, MODE_STRESS_U, MODE_STROKE,
+                                N_STATE_ROWS, X_Q, X_Q1, X_QD, X_QD1, X_QDD, X_QDD1, advance,
+                                stage_coefficients)
 from lg_ros.model.events import (EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_STRUT, N_HS,
                                  TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR, apply_switch,
                                  detect_event, initial_state, locate_switch,
-                                 strut_regime, track_episode, z_of)
+                                 strut_regime, track_episode)
 from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, STRUT_BOTTOM_STOP,
-                               strut_law, strut_parts, tire_law)
+                               parameter_tuple, strut_law, strut_parts, tire_law)
 
 __all__ = ['TIRE_LINEAR', 'TIRE_HERTZ', 'TIRE_HYBRID']
 
@@ -49,11 +53,16 @@ MAX_SPLITS = 8             # switches in a row at one instant; beyond, one appli
 SHORTEST_SUBSTEP = 1e-4    # of the finest step: a switch closer than this to a step start is
                            # applied at the start
 DIVERGED_DISPLACEMENT = 100.0   # m: a state this far from touchdown is a diverged drop
-GROW_BELOW = 0.1           # error ratio under which the next step climbs a rung (2^3 * 0.1 < 1)
+ERROR_ORDER = 3            # the local error grows as h^3
+SAFETY = 0.5               # the next step aims at this fraction of the tolerance
+MAX_CLIMB = 6              # rungs the next step may climb at once
 
-# Slots of the gear tuple (design-independent arrays, built once per gear and model).
-(G_MASS, G_DAMPING, G_STIFFNESS, G_GRAVITY, G_COUPLING, G_MINV_B, G_STRESS_U, G_STRESS_A,
- G_STRESS_MISC, G_LADDER, G_LADDER_H) = range(11)
+# Slots of the gear tuple (design-independent arrays, built once per gear and model from
+# lg_ros.model.structure.ModalForm): the modal array (bathe.N_MODE_ROWS, n), the mode
+# shapes Phi (n, n) and Phi^T M (n, n), the rod-1 stress's force and constant terms (3,),
+# the stage coefficients (R + 1, 2, n + 4) of the ladder's R step sizes and a last row for
+# a step of any other size, and the step sizes (R,).
+G_MODAL, G_SHAPES, G_TO_MODAL, G_STRESS_MISC, G_COEFS, G_LADDER_H = range(6)
 
 # accumulator slots (objectives on the integrator's own step ends)
 _A_F1, _A_WORK, _A_FS_RUNNING, _A_MAX_STROKE, _A_WORK_AT_MAX, _A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
@@ -61,45 +70,66 @@ _A_PEAK_FT, _A_PEAK_FS, _A_PEAK_ACC, _A_PEAK_SIG1 = 6, 7, 8, 9
 _N_ACC = 10
 
 
-@njit(cache=True)
-def ladder_matrices(mass, damping, stiffness, gravity, coupling, steps):
-    """Stage operators (R, 2, 2n + 5, n) of every step size in steps (R,)."""
-    n = mass.shape[0]
-    out = np.empty((steps.shape[0], 2, 2 * n + 5, n))
+@njit(cache=True, error_model='numpy')
+def ladder_coefficients(modal, steps):
+    """Stage coefficients (R + 1, 2, n + 4) of every step size in steps (R,); the last row
+    is left for steps of other sizes."""
+    n = modal.shape[1]
+    out = np.zeros((steps.shape[0] + 1, 2, n + 4))
     for r in range(steps.shape[0]):
-        out[r] = step_matrices(mass, damping, stiffness, gravity, coupling, steps[r])
+        stage_coefficients(modal, steps[r], out[r])
     return out
 
 
-@njit(cache=True)
-def _error_ratio(u, v, a, u1, v1, a1, h, coupling, tol_disp, tol_vel):
-    """Local error of a step against the tolerances: Bathe's end minus the trapezoidal
-    end from the same accelerations, on s, d, u0 (displacements) and their rates."""
-    ds = dd = du0 = dsd = ddd = dv0 = 0.0
-    for i in range(u.shape[0]):
-        eu = u1[i] - (u[i] + h * v[i] + 0.25 * h * h * (a[i] + a1[i]))
-        ev = v1[i] - (v[i] + 0.5 * h * (a[i] + a1[i]))
-        ds += coupling[i, 0] * eu
-        dd += coupling[i, 1] * eu
-        dsd += coupling[i, 0] * ev
-        ddd += coupling[i, 1] * ev
-        if i == 0:
-            du0 = eu
-            dv0 = ev
-    disp = max(abs(ds), abs(dd), abs(du0)) / tol_disp
-    rate = max(abs(dsd), abs(ddd), abs(dv0)) / tol_vel
-    return max(disp, rate)
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def _step_end(modal, x, h, tol_disp, tol_vel):
+    """The local error of a step against the tolerances, and _observe of its end, in one
+    call. The error is Bathe's end minus the trapezoidal end from the same accelerations,
+    on s, d, u0 (displacements) and their rates."""
+    n = x.shape[1]
+    disp = rate = 0.0
+    for r in (MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE):
+        eu = ev = 0.0
+        for i in range(n):
+            mean_acc = x[X_QDD, i] + x[X_QDD1, i]
+            eu += modal[r, i] * (x[X_Q1, i] - x[X_Q, i] - h * x[X_QD, i]
+                                 - 0.25 * h * h * mean_acc)
+            ev += modal[r, i] * (x[X_QD1, i] - x[X_QD, i] - 0.5 * h * mean_acc)
+        disp = max(disp, abs(eu))
+        rate = max(rate, abs(ev))
+    return max(disp / tol_disp, rate / tol_vel), _observe(modal, x, X_Q1)
 
 
-@njit(cache=True)
-def _stress1(st_u, st_a, st_misc, u, a, fs, ft):
-    acc = st_misc[2] + st_misc[0] * fs + st_misc[1] * ft
-    for i in range(u.shape[0]):
-        acc += st_u[i] * u[i] + st_a[i] * a[i]
-    return acc
+@njit(cache=True, error_model='numpy')
+def _next_rung(rung, ratio, rungs, rung_growth):
+    """The rung of the next step after one whose error was ratio x the tolerance: the
+    highest whose predicted error, ratio * rung_growth^k for k rungs up (rung_growth =
+    (h_next / h)^3 between neighbours), stays under SAFETY; at most MAX_CLIMB up, and at
+    least one down after a rejected step."""
+    change = 0
+    predicted = ratio
+    if ratio > 1.0:
+        change = -1
+        predicted = ratio / rung_growth
+        while predicted > SAFETY and rung + change > 0:
+            change -= 1
+            predicted /= rung_growth
+    else:
+        while change < MAX_CLIMB and predicted * rung_growth < SAFETY:
+            change += 1
+            predicted *= rung_growth
+        if predicted > SAFETY:
+            change -= 1
+    return min(max(rung + change, 0), rungs - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
+def _stress1(stress_misc, stress_modal, fs, ft):
+    """The rod-1 mean stress from its modal part (_observe) and the forces."""
+    return stress_misc[2] + stress_misc[0] * fs + stress_misc[1] * ft + stress_modal
+
+
+@njit(cache=True, error_model='numpy')
 def _visit(acc, s, fs, ft, a0, sig1):
     """Peaks and the efficiency bookkeeping at one point of the drop."""
     if fs > acc[_A_FS_RUNNING]:
@@ -114,15 +144,17 @@ def _visit(acc, s, fs, ft, a0, sig1):
     acc[_A_PEAK_SIG1] = max(acc[_A_PEAK_SIG1], abs(sig1))
 
 
-@njit(cache=True)
-def _integrate(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new):
-    """Trapezoids of a^2 dt and of Fs ds (both clipped at 0) over one stage of length h."""
+@njit(cache=True, error_model='numpy')
+def _accept(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new, ft_new, sig1):
+    """An accepted step of length h: trapezoids of a^2 dt and of Fs ds (both clipped at 0)
+    over it, then _visit of its end."""
     acc[_A_F1] += 0.5 * h * (a0_old * a0_old + a0_new * a0_new)
     acc[_A_WORK] += 0.5 * (max(fs_old, 0.0) + max(fs_new, 0.0)) * (max(s_new, 0.0)
                                                                    - max(s_old, 0.0))
+    _visit(acc, s_new, fs_new, ft_new, a0_new, sig1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def settling_time(u0, dt, band_fraction):
     """First time after which u0 stays within band*|u0(Tf)| of u0(Tf); crossing interpolated."""
     last = u0.shape[0] - 1
@@ -137,7 +169,7 @@ def settling_time(u0, dt, band_fraction):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _hermite(x0, xd0, x1, xd1, h, th):
     """Cubic Hermite interpolant of x over a step of length h at fraction th."""
     t2 = th * th
@@ -146,22 +178,30 @@ def _hermite(x0, xd0, x1, xd1, h, th):
             + (t3 - t2) * h * xd1)
 
 
-@njit(cache=True)
-def _record(rec, row, t, th, h, u, v, a, u1, v1, a1, hs, coupling, p, work):
-    """One output row at fraction th of the step (u, v, a) -> (u1, v1, a1): the state by
-    cubic Hermite interpolation (the acceleration linearly), the forces from the laws of
-    the step's regime at that state."""
-    n = u.shape[0]
+@njit(cache=True, error_model='numpy')
+def _record(rec, row, t, th, h, x, start, end, hs, modal, shapes, p, work):
+    """One output row at fraction th of the modal step x[start:start + 3] -> x[end:end + 3]
+    (displacement, rate, acceleration rows): the state by cubic Hermite interpolation (the
+    acceleration linearly), back in nodal coordinates, and the forces from the laws of the
+    step's regime at that state."""
+    n = x.shape[1]
     for i in range(n):
-        work[i] = _hermite(u[i], v[i], u1[i], v1[i], h, th)
-        work[n + i] = _hermite(v[i], a[i], v1[i], a1[i], h, th)
-        work[2 * n + i] = a[i] + th * (a1[i] - a[i])
+        work[3 * n + i] = _hermite(x[start, i], x[start + 1, i], x[end, i], x[end + 1, i], h, th)
+        work[4 * n + i] = _hermite(x[start + 1, i], x[start + 2, i], x[end + 1, i],
+                                   x[end + 2, i], h, th)
+        work[5 * n + i] = x[start + 2, i] + th * (x[end + 2, i] - x[start + 2, i])
     s = sd = d = dd = 0.0
     for i in range(n):
-        s += coupling[i, 0] * work[i]
-        d += coupling[i, 1] * work[i]
-        sd += coupling[i, 0] * work[n + i]
-        dd += coupling[i, 1] * work[n + i]
+        s += modal[MODE_STROKE, i] * work[3 * n + i]
+        d += modal[MODE_DEFLECTION, i] * work[3 * n + i]
+        sd += modal[MODE_STROKE, i] * work[4 * n + i]
+        dd += modal[MODE_DEFLECTION, i] * work[4 * n + i]
+    for block in range(3):
+        for i in range(n):
+            nodal = 0.0
+            for j in range(n):
+                nodal += shapes[i, j] * work[(3 + block) * n + j]
+            work[block * n + i] = nodal
     rs = int(hs[HS_STRUT])
     contact = hs[HS_CONTACT] > 0.0
     law = int(hs[HS_LAW])
@@ -182,28 +222,51 @@ def _record(rec, row, t, th, h, u, v, a, u1, v1, a1, hs, coupling, p, work):
         rec[row, N_REC_FIXED + i] = work[i]
 
 
-@njit(cache=True)
-def _emit_samples(k_next, n_out, dt_out, t, h, u, v, a, u1, v1, a1, u0_hist, rec_every, rec,
-                  hs, coupling, p, work):
-    """Output samples k * dt_out inside the accepted step (t, t + h]; returns the next k."""
+@njit(cache=True, error_model='numpy')
+def _sample_fuselage(k_next, n_out, dt_out, t, h, fuselage, u0_hist):
+    """The fuselage displacement at the output times k * dt_out inside the accepted step
+    (t, t + h], fuselage = (u0, v0, u0, v0) at its start and end; returns the next k."""
+    u0, v0, u0_end, v0_end = fuselage
     end = t + h + 1e-9 * dt_out
     while k_next <= n_out and k_next * dt_out <= end:
         th = min(max((k_next * dt_out - t) / h, 0.0), 1.0)
-        u0_hist[k_next] = _hermite(u[0], v[0], u1[0], v1[0], h, th)
-        if rec_every > 0 and k_next % rec_every == 0:
-            _record(rec, k_next // rec_every, k_next * dt_out, th, h, u, v, a, u1, v1, a1, hs,
-                    coupling, p, work)
+        u0_hist[k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
         k_next += 1
     return k_next
 
 
-@njit(cache=True)
-def _record_start(rec, u, v, a, hs, coupling, p, work):
-    """Row 0: the state at touchdown."""
-    _record(rec, 0, 0.0, 0.0, 1.0, u, v, a, u, v, a, hs, coupling, p, work)
+@njit(cache=True, error_model='numpy')
+def _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal, shapes, p,
+                    work):
+    """The recorded rows among the output samples k_first <= k < k_next of the step."""
+    for k in range(k_first, k_next):
+        if k % rec_every == 0:
+            th = min(max((k * dt_out - t) / h, 0.0), 1.0)
+            _record(rec, k // rec_every, k * dt_out, th, h, x, X_Q, X_Q1, hs, modal, shapes,
+                    p, work)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
+def _observe(modal, x, row):
+    """(s, sd, d, dd, u0, v0, a0, the modal part of the rod-1 stress) of the modal state in
+    rows row, row + 1, row + 2 of x, in one pass over the modes."""
+    s = sd = d = dd = u0 = v0 = a0 = stress = 0.0
+    for i in range(x.shape[1]):
+        q = x[row, i]
+        qd = x[row + 1, i]
+        qdd = x[row + 2, i]
+        s += modal[MODE_STROKE, i] * q
+        sd += modal[MODE_STROKE, i] * qd
+        d += modal[MODE_DEFLECTION, i] * q
+        dd += modal[MODE_DEFLECTION, i] * qd
+        u0 += modal[MODE_FUSELAGE, i] * q
+        v0 += modal[MODE_FUSELAGE, i] * qd
+        a0 += modal[MODE_FUSELAGE, i] * qdd
+        stress += modal[MODE_STRESS_U, i] * q + modal[MODE_STRESS_A, i] * qdd
+    return s, sd, d, dd, u0, v0, a0, stress
+
+
+@njit(cache=True, error_model='numpy')
 def _finish_metrics(metrics, acc, counts):
     (metrics[M_LAW_SWITCHES], metrics[M_EVENTS], metrics[M_NEWTON_MAX], metrics[M_NEWTON_TOTAL],
      metrics[M_STEPS], metrics[M_REJECTED], metrics[M_TRIALS]) = counts
@@ -217,31 +280,29 @@ def _finish_metrics(metrics, acc, counts):
     metrics[M_EFFICIENCY] = acc[_A_WORK_AT_MAX] / denominator if denominator > 0.0 else 0.0
 
 
-@njit(cache=True)
-def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on_bottom,
+@njit(cache=True, error_model='numpy')
+def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on_bottom,
              rec_every, rec, metrics):
     """Integrate one drop from touchdown to tf; fill metrics; return the status.
 
-    gear: the G_* tuple. Steps come from the gear's ladder under the error tolerances
-    tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The fuselage
-    displacement is sampled every dt_out for t_b; rec_every > 0 also records every
-    rec_every-th sample into rec (N_REC_FIXED + 3n columns).
+    gear: the G_* tuple; u_init: the nodal displacement at touchdown; params: the law
+    parameters (laws.N_PARAMS,). Steps come from the gear's ladder under the error
+    tolerances tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The
+    fuselage displacement is sampled every dt_out for t_b; rec_every > 0 also records every
+    rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal).
     """
-    mass, damping, stiffness, gravity, coupling, minv_b, st_u, st_a, st_misc, ladder, \
-        ladder_h = gear
-    n = mass.shape[0]
+    modal, shapes, to_modal, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_TO_MODAL], \
+        gear[G_LADDER_H]
+    coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
+    stress_misc = (gear[G_STRESS_MISC][0], gear[G_STRESS_MISC][1], gear[G_STRESS_MISC][2])
+    p = parameter_tuple(params)
+    n = modal.shape[1]
     rungs = ladder_h.shape[0]
-    u = u_init.copy()
-    v = np.full(n, p[I_SINK])
-    a = np.empty(n)
-    um = np.empty(n)
-    vm = np.empty(n)
-    am = np.empty(n)
-    u1 = np.empty(n)
-    v1 = np.empty(n)
-    a1 = np.empty(n)
-    work = np.empty(3 * n)
-    gout = np.empty(4)
+    free_row = rungs              # the coefficient row for steps off the ladder
+    x = np.empty((N_STATE_ROWS, n))
+    x[X_Q] = to_modal @ u_init
+    x[X_QD] = to_modal @ np.full(n, p[I_SINK])
+    work = np.empty(6 * n)
     n_out = int(round(tf / dt_out))
     u0_hist = np.empty(n_out + 1)
     for i in range(N_METRICS):
@@ -249,29 +310,31 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     scale = p[I_PRELOAD] + 1.0
 
     # Initial state (MODEL.md §4) and regimes.
-    s = z_of(coupling, u, 0)
-    sd = z_of(coupling, v, 0)
-    d = z_of(coupling, u, 1)
-    dd = z_of(coupling, v, 1)
+    x[X_QDD] = 0.0
+    s, sd, d, dd, u0, v0, _, _ = _observe(modal, x, X_Q)
     hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, tire_model, p, p[I_SINK])
     bottomed = hs[HS_STRUT] == STRUT_BOTTOM_STOP
     fs = strut_law(s, sd, int(hs[HS_STRUT]), p)[0]
     ft = tire_law(d, dd, True, int(hs[HS_LAW]), hs[HS_C_HERTZ], p)[0]
-    a[:] = np.linalg.solve(mass, gravity - damping @ v - stiffness @ u - coupling[:, 0] * fs
-                           - coupling[:, 1] * ft)
+    for i in range(n):
+        x[X_QDD, i] = (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * x[X_QD, i]
+                       - modal[MODE_STIFFNESS, i] * x[X_Q, i] - modal[MODE_STROKE, i] * fs
+                       - modal[MODE_DEFLECTION, i] * ft)
+    obs = _observe(modal, x, X_Q)
+    a0 = obs[6]
 
     acc = np.zeros(_N_ACC)
     acc[_A_MAX_STROKE] = -np.inf
     acc[_A_PEAK_FT] = -np.inf
     acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+    _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft))
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     status = OK
-    u0_hist[0] = u[0]
+    u0_hist[0] = u0
     if rec_every > 0:
-        _record_start(rec, u, v, a, hs, coupling, p, work)
+        _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, shapes, p, work)
     t = 0.0 if not (bottomed and stop_on_bottom) else tf
     if bottomed and stop_on_bottom:
         status = BOTTOMED
@@ -281,17 +344,19 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
     fs_rate = 0.0
     ft_rate = 0.0
     end_tol = 1e-9 * ladder_h[0]
+    rung_growth = (ladder_h[1] / ladder_h[0]) ** ERROR_ORDER if rungs > 1 else 1.0
     while t < tf - end_tol:
         h = ladder_h[rung]
+        row = rung
         if t + h > tf - end_tol:
             h = tf - t
-            mats = step_matrices(mass, damping, stiffness, gravity, coupling, h)
-        else:
-            mats = ladder[rung]
+            row = free_row
+            stage_coefficients(modal, h, coefs[row])
         rs = int(hs[HS_STRUT])
         contact = hs[HS_CONTACT] > 0.0
-        it = advance(u, v, a, fs, ft, fs_rate * h, ft_rate * h, h, mats, coupling, rs, contact,
-                     int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, um, vm, am, u1, v1, a1, gout)
+        it, gm0, gm1, fs_end, ft_end = advance(x, coefs, row, modal, fs, ft, fs_rate * h,
+                                               ft_rate * h, h, rs, contact, int(hs[HS_LAW]),
+                                               hs[HS_C_HERTZ], p, scale)
         trials += 1
         if it < 0 and rung > 0:       # the force iteration may need a shorter step
             rung -= 1
@@ -300,28 +365,26 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if it < 0:
             status = NEWTON_FAILED
             break
-        ratio = _error_ratio(u, v, a, u1, v1, a1, h, coupling, tol_disp, tol_vel)
+        ratio, end = _step_end(modal, x, h, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
-            rung -= 1
+            rung = _next_rung(rung, ratio, rungs, rung_growth)
             rejected += 1
             continue
-        s1 = z_of(coupling, u1, 0)
-        sd1 = z_of(coupling, v1, 0)
-        d1 = z_of(coupling, u1, 1)
-        dd1 = z_of(coupling, v1, 1)
+        s1, sd1, d1, dd1 = end[0], end[1], end[2], end[3]
         theta, event, target, col, level = detect_event(hs, tire_model, p, s, sd, d, dd, s1,
                                                         sd1, d1, dd1, h)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
             # A sub-step much shorter than the finest step is not taken: the backward
             # difference divides by h twice, so its acceleration would be round-off.
             if theta * h > SHORTEST_SUBSTEP * ladder_h[0]:
-                it, h, located = locate_switch(gear, theta, h, col, level, u, v, a, fs, ft,
-                                               fs_rate, ft_rate, hs, p, scale, um, vm, am,
-                                               u1, v1, a1, gout)
+                it, h, located, gm0, gm1, fs_end, ft_end = locate_switch(
+                    x, coefs, free_row, modal, theta, h, col, level, fs, ft, fs_rate, ft_rate,
+                    hs, p, scale)
                 trials += located
                 if it < 0:
                     status = NEWTON_FAILED
                     break
+                end = _observe(modal, x, X_Q1)
                 if h <= SHORTEST_SUBSTEP * ladder_h[0]:
                     h = 0.0
                 in_a_row = 0
@@ -337,26 +400,26 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         if h > 0.0:
             # Accept the (sub)step. Objectives use its end point only: the trapezoidal
             # mid stage rings on the stiff relaxation modes that the BDF stage removes.
-            k_next = _emit_samples(k_next, n_out, dt_out, t, h, u, v, a, u1, v1, a1, u0_hist,
-                                   rec_every, rec, hs, coupling, p, work)
-            s_end = z_of(coupling, u1, 0)
-            _integrate(acc, h, a[0], a1[0], s, s_end, fs, gout[2])
-            fs_rate = (gout[2] - fs) / h
-            ft_rate = (gout[3] - ft) / h
+            k_first = k_next
+            k_next = _sample_fuselage(k_next, n_out, dt_out, t, h, (u0, v0, end[4], end[5]),
+                                      u0_hist)
+            if rec_every > 0:
+                _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal,
+                                shapes, p, work)
+            _accept(acc, h, a0, end[6], s, end[0], fs, fs_end, ft_end,
+                    _stress1(stress_misc, end[7], fs_end, ft_end))
+            fs_rate = (fs_end - fs) / h
+            ft_rate = (ft_end - ft) / h
             for i in range(n):
-                u[i] = u1[i]
-                v[i] = v1[i]
-                a[i] = a1[i]
+                x[X_Q, i] = x[X_Q1, i]
+                x[X_QD, i] = x[X_QD1, i]
+                x[X_QDD, i] = x[X_QDD1, i]
             t += h
-            s = s_end
-            sd = z_of(coupling, v, 0)
             d_old = d
             dd_old = dd
-            d = z_of(coupling, u, 1)
-            dd = z_of(coupling, v, 1)
-            fs = gout[2]
-            ft = gout[3]
-            _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+            s, sd, d, dd, u0, v0, a0 = end[0], end[1], end[2], end[3], end[4], end[5], end[6]
+            fs = fs_end
+            ft = ft_end
             track_episode(hs, d_old, dd_old, d, dd, h, tire_model, p)
 
         if event != EV_NONE:
@@ -369,23 +432,26 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
             ft_new = tire_law(d, dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ],
                               p)[0]
             for i in range(n):
-                a[i] -= minv_b[i, 0] * (fs_new - fs) + minv_b[i, 1] * (ft_new - ft)
+                x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs_new - fs)
+                                + modal[MODE_DEFLECTION, i] * (ft_new - ft))
+            obs = _observe(modal, x, X_Q)
+            a0 = obs[6]
             fs = fs_new
             ft = ft_new
             fs_rate = 0.0
             ft_rate = 0.0
-            _visit(acc, s, fs, ft, a[0], _stress1(st_u, st_a, st_misc, u, a, fs, ft))
+            _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft))
             rung = 0
             if bottomed and stop_on_bottom:
                 status = BOTTOMED
                 metrics[M_FAIL_TIME] = t
                 break
-        elif ratio < GROW_BELOW and rung < rungs - 1:
-            rung += 1
-        if not (abs(u[0]) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
-                and abs(a[0]) < 1e300):
-            finite = np.isfinite(u[0]) and np.isfinite(fs) and np.isfinite(ft) \
-                and np.isfinite(a[0])
+        else:
+            rung = _next_rung(rung, ratio, rungs, rung_growth)
+        if not (abs(u0) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
+                and abs(a0) < 1e300):
+            finite = np.isfinite(u0) and np.isfinite(fs) and np.isfinite(ft) \
+                and np.isfinite(a0)
             status = DIVERGED if finite else NONFINITE
             metrics[M_FAIL_TIME] = t
             break
@@ -398,12 +464,12 @@ def drop_one(gear, u_init, p, tire_model, tf, dt_out, tol_disp, tol_vel, stop_on
         status = BOTTOMED
     if status != OK:
         return status
-    metrics[M_FINAL_U0] = u[0]
+    metrics[M_FINAL_U0] = u0
     metrics[M_SETTLING] = settling_time(u0_hist, dt_out, p[I_BAND])
     return status
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model='numpy', parallel=True)
 def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, metrics, status):
     """drop_one for every row of params (B, N_PARAMS) and u_inits (B, n), in parallel."""

@@ -34,13 +34,21 @@ I_HYST = 15        # switch hysteresis h, m
 I_VIMP_MIN = 16
 I_SINK = 17        # v0, m/s
 I_BAND = 18        # settle band, -
-N_PARAMS = 19
+N_PARAMS = 19              # parameter_tuple lists every slot
 
 STRUT_EXTENSION_STOP, STRUT_FREE, STRUT_BOTTOM_STOP, STRUT_STOP_RELEASED = 0, 1, 2, 3
 LAW_NONE, LAW_LINEAR, LAW_HERTZ = 0, 1, 2   # LAW_NONE: not in contact (recorded only)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
+def parameter_tuple(p):
+    """The parameter vector (N_PARAMS,) as a tuple. The laws index either; a tuple is passed
+    by value, so the many per-step calls that take it cost no reference counting."""
+    return (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12],
+            p[13], p[14], p[15], p[16], p[17], p[18])
+
+
+@njit(cache=True, error_model='numpy')
 def strut_law(s, sd, regime, p):
     """Fs and its partials (dFs/ds, dFs/dsd).
 
@@ -70,13 +78,13 @@ def strut_law(s, sd, regime, p):
     return f, df_s, df_sd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def extension_stop_contact(s, sd, p):
     """k_stop*s + c_stop*sd: the extension stop pushes while this is negative."""
     return p[I_KSTOP] * s + p[I_CSTOP] * sd
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def strut_parts(s, sd, regime, p):
     """The air, oil and friction parts (Fa, Fl, Ff) of Fs; the rest of Fs is the stops'."""
     if regime == STRUT_EXTENSION_STOP or regime == STRUT_STOP_RELEASED:
@@ -86,7 +94,7 @@ def strut_parts(s, sd, regime, p):
     return fa, p[I_OIL] * sd * abs(sd), p[I_KM] * sd + p[I_KN] * sd * abs(sd)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def tire_law(d, dd, contact, law, c_hertz, p):
     """Ft >= 0 and its partials (dFt/dd, dFt/ddd) for the law in use."""
     if not contact:
