@@ -16,3 +16,4 @@ model: flexible        # the paper's improved model
 tire_model: hybrid
 gear_config: gear.yaml # relative to this file
 gas_volume: 6.5e-3     # m^3, V0 during optimisation (Table 3)
+polish_budget: 30000   # evaluations for the polish (0: as many as the cell levels, ~80 000)
