@@ -78,7 +78,7 @@ PARAMS = [
     Param('evaluate_namespace', '', 'also use every evaluate service under it',
           read_only=True),
     Param('run_drop_service', '', "'' = next to the first evaluate service", read_only=True),
-    Param('request_size', 256, '[designs] per evaluate request'),
+    Param('request_size', 1024, '[designs] per evaluate request'),
     Param('service_timeout', 300.0, '[s] for one request, before it is re-sent'),
     Param('retries', 3, 're-sends of a design before it is reported failed'),
     Param('wait_log_period', 5.0, "[s] between 'waiting for simulators' log lines"),

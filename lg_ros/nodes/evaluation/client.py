@@ -74,7 +74,7 @@ def proportional_split(total: int, speeds: Sequence[float]) -> list[int]:
 
 class ServiceEvaluator:
 
-    def __init__(self, node, services: Sequence[str], *, request_size: int = 256,
+    def __init__(self, node, services: Sequence[str], *, request_size: int = 1024,
                  timeout: float = 120.0, retries: int = 3, log_period: float = 5.0,
                  allocate_ids: Callable[[int], Sequence[int]] | None = None,
                  on_status: Callable[[str], None] | None = None,
