@@ -9,9 +9,9 @@ simulator holds its first publication until the recorder is subscribed
 ros2launch, sending the Optimise goal itself.
 
 Crashes have the semantics of `lg pipeline`'s supervisor, with launch's fixed delays:
-- the simulator respawns under its name after SIMULATOR_RESPAWN_DELAY (once DDS has dropped
-  the dead process, about its 20 s lease, so the optimiser sees the service gone and
-  re-sends its requests at once), at most MAX_RETRIES times;
+- the simulator respawns under its name after SIMULATOR_RESPAWN_DELAY, at most MAX_RETRIES
+  times; the optimiser tells the new process from the dead one (which DDS lists until its
+  lease runs out, about 20 s) by its endpoint GID and re-sends the lost requests to it;
 - the optimiser respawns on the same run; with autostart it resumes from
   <bags_dir>/<run_name>.state/ and the drop ids continue (without autostart, send the goal
   again: it resumes the same way);
@@ -26,7 +26,7 @@ from launch_ros.actions import Node
 from launch_ros.substitutions import FindPackageShare
 
 NAMESPACE = 'landing_gear'
-SIMULATOR_RESPAWN_DELAY = 20.0   # [s] the DDS participant lease: the dead service is gone
+SIMULATOR_RESPAWN_DELAY = 2.0    # [s]
 OPTIMISER_RESPAWN_DELAY = 2.0    # [s]
 MAX_RETRIES = 5
 

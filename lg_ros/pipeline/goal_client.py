@@ -55,11 +55,6 @@ class GoalClient:
     def action_ready(self) -> bool:
         return self.action.server_is_ready()
 
-    def service_listed(self, service: str) -> bool:
-        """Whether the graph has a server of `service` (clients do not count): a killed
-        server stays listed until DDS drops its process (the participant lease)."""
-        return self.node.count_services(service) > 0
-
     def wait_for_service(self, service: str, check: Callable[[], None], timeout: float) -> None:
         """Until `service` answers a ping (an empty batch): the model is compiled by then.
         A ping unanswered for `repeat` s is sent again (it may have gone to a dead namesake)."""

@@ -19,7 +19,6 @@ import sys
 import threading
 import time
 from contextlib import contextmanager
-from functools import partial
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -92,14 +91,11 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
                 [files['recorder']], {'run_name': run_name, 'bags_dir': str(bags_dir)})],
                 restartable=False)
             for i, name in enumerate(sim_names):
-                # Restarted only once the dead one's service has left the graph: the
-                # optimiser then re-sends its lost requests at once. A namesake started
-                # sooner would keep the service listed, and they would wait for
-                # service_timeout.
+                # A restarted one is told from the dead one, which DDS lists for about
+                # 20 s more, by its endpoint GID: the optimiser re-sends at once.
                 supervisor.start(name, [str(executable('simulator_node')), *ros_args(
                     [gear, files['simulator']], {'min_subscribers': 1},
-                    {'__node': name} if name != 'simulator' else {})],
-                    may_restart=partial(_service_gone, client, services[i]))
+                    {'__node': name} if name != 'simulator' else {})])
                 if i == 0 and n > 1:
                     # The first one compiles the model into numba's cache (minutes on a
                     # fresh install); the others then load it instead of all compiling.
@@ -164,10 +160,6 @@ def _optimise(client: GoalClient, supervisor: Supervisor, options: PipelineOptio
                                lambda: supervisor.starts('optimiser'), options.startup_timeout)
     finally:
         bar.close()
-
-
-def _service_gone(client: GoalClient, service: str) -> bool:
-    return not client.service_listed(service)
 
 
 def _stop(supervisor: Supervisor, sim_names: list[str], timeout: float, log,

@@ -45,12 +45,10 @@ class NodeFailed(NodeDied):
 class _Node:
     command: list[str]
     restartable: bool
-    may_restart: Callable[[], bool] | None     # also wait for this before a restart
     process: NodeProcess | None = None
     starts: int = 0
     deaths: deque = field(default_factory=deque)   # monotonic times of deaths in the window
     restart_at: float | None = None
-    waiting_logged: bool = False
     stopped: bool = False
 
 
@@ -58,19 +56,15 @@ class Supervisor:
     """Starts, watches, restarts and stops the named node processes of one run."""
 
     def __init__(self, env: Mapping[str, str], log_dir: Path, policy: RestartPolicy,
-                 log: Callable[[str], None] = print, tail_lines: int = 20,
-                 max_wait: float = 60.0) -> None:
+                 log: Callable[[str], None] = print, tail_lines: int = 20) -> None:
         self.env, self.log_dir, self.policy, self.log = dict(env), Path(log_dir), policy, log
-        self.tail_lines, self.max_wait = tail_lines, max_wait
+        self.tail_lines = tail_lines
         self.nodes: dict[str, _Node] = {}
         self.restarts: list[tuple[str, int | None]] = []   # (node, exit code), in order
 
-    def start(self, name: str, command: Sequence[str], restartable: bool = True,
-              may_restart: Callable[[], bool] | None = None) -> NodeProcess:
-        """Start node `name`. A restart of it waits for its backoff and then for
-        `may_restart()` (at most `max_wait` s more), e.g. until DDS has dropped the dead
-        process from the graph."""
-        node = self.nodes[name] = _Node(list(command), restartable, may_restart)
+    def start(self, name: str, command: Sequence[str], restartable: bool = True) -> NodeProcess:
+        """Start node `name`; if it dies, it is started again after its backoff."""
+        node = self.nodes[name] = _Node(list(command), restartable)
         return self._launch(name, node)
 
     def _launch(self, name: str, node: _Node) -> NodeProcess:
@@ -82,7 +76,6 @@ class Supervisor:
                                   append=node.starts > 0, own_session=True)
         node.starts += 1
         node.restart_at = None
-        node.waiting_logged = False
         return node.process
 
     def process(self, name: str) -> NodeProcess:
@@ -104,7 +97,7 @@ class Supervisor:
             if node.stopped:
                 continue
             if node.restart_at is not None:
-                if now >= node.restart_at and self._may_restart(name, node, now):
+                if now >= node.restart_at:
                     self.log(f'lg pipeline: restarting {name}')
                     self._launch(name, node)
                 continue
@@ -132,15 +125,6 @@ class Supervisor:
             self.log(f'lg pipeline: {name} (pid {node.process.pid}) exited with code {code}; '
                      f'restart {len(node.deaths)} of at most {self.policy.max_restarts} in '
                      f'{window:g} s, in {delay:g} s (log {node.process.log_path})')
-
-    def _may_restart(self, name: str, node: _Node, now: float) -> bool:
-        if node.may_restart is None or node.may_restart() or now > node.restart_at + self.max_wait:
-            return True
-        if not node.waiting_logged:
-            self.log(f'lg pipeline: {name} waits until the graph has dropped its dead '
-                     f'process (the DDS lease, about 20 s) before it is restarted')
-            node.waiting_logged = True
-        return False
 
     def stop(self, order: Sequence[str], timeout: float,
              timeouts: Mapping[str, float] = {}) -> dict[str, int]:

@@ -110,6 +110,11 @@ class Pipeline:
     def wait(self, timeout: float = 240.0) -> int:
         try:
             return self.proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            logs = '\n'.join(f'--- {path.name} ---\n{path.read_text(errors="replace")[-3000:]}'
+                             for path in sorted(self.bags.glob(f'.logs/{self.run_name}/*.log')))
+            raise AssertionError(f'lg pipeline still running after {timeout:g} s\n'
+                                 f'{self.output()[-3000:]}\n{logs}') from None
         finally:
             self._log.close()
 
@@ -181,7 +186,7 @@ def test_one_of_two_simulators_killed(pipeline) -> None:
     code = p.wait()
     assert_finished_like_undisturbed(p, code)
     p.assert_no_node_left()
-    # Logged at once; restarted once DDS drops the dead one, unless the survivor is done by then.
+    # Logged at once, then restarted after its backoff (0.5 s).
     assert restart_lines(p, 'simulator_0') and f'pid {victim}' in restart_lines(p, 'simulator_0')[0]
 
 
@@ -191,8 +196,9 @@ def test_the_only_simulator_killed(pipeline) -> None:
     code = p.wait()
     assert_finished_like_undisturbed(p, code)
     assert restart_lines(p, 'simulator') and 'lg pipeline: restarting simulator' in p.output()
-    assert re.search(r'simulator/evaluate: (service gone|no answer in [\d.]+ s) with \d+ designs; '
-                     r're-sending them', p.node_log('optimiser')), p.node_log('optimiser')[-3000:]
+    assert re.search(r'simulator/evaluate: (service gone|server restarted|no answer in [\d.]+ s) '
+                     r'with \d+ designs; re-sending them', p.node_log('optimiser')), \
+        p.node_log('optimiser')[-3000:]
 
 
 def test_the_optimiser_killed_resumes_on_the_same_run(pipeline) -> None:

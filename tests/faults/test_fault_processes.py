@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lg_ros.nodes.evaluation.discovery import server_instances
 from support import scm_reference
 from support.ros_helpers import (NodeProcess, private_domain_id, rclpy_context, ros_env,
                                  start_python_node, wait_for, wait_until_serving)
@@ -47,9 +48,10 @@ class Run:
         self.pareto = None
         self._lock = threading.Lock()
 
-    def simulator(self, i: int) -> NodeProcess:
-        sim = start_python_node('lg_ros.nodes.simulator_node',
-                                ['--ros-args', '-r', f'__node:=simulator_{i}'], self.env,
+    def simulator(self, i: int, **params) -> NodeProcess:
+        args = ['--ros-args', '-r', f'__node:=simulator_{i}'] + [
+            a for k, v in params.items() for a in ('-p', f'{k}:={v}')]
+        sim = start_python_node('lg_ros.nodes.simulator_node', args, self.env,
                                 self.tmp / f'simulator_{i}.{len(self.sims)}.log')
         self.sims[i] = sim
         return sim
@@ -158,23 +160,54 @@ def test_simulator_killed_mid_batch_work_moves_to_the_survivor(run) -> None:
 
 def test_simulator_killed_and_restarted_at_once_gets_the_lost_queue(run) -> None:
     """Restarted under the same name before DDS declares the old process gone, the service
-    never leaves the graph: the dead process's queue is re-sent once its oldest request is
-    overdue, not request by request as each one's own deadline passes."""
+    never leaves the graph; the new process is told apart by its endpoint GID, and the dead
+    process's whole queue is re-sent as soon as it appears, not when the oldest request's
+    deadline passes (20 s), nor request by request as each one's own deadline passes."""
     expected, _ = undisturbed_pareto()
     victim = run.simulator(0)
     run.serving(0)
     optimiser = run.optimiser([0])   # service_timeout 20 s; the batch is 32 requests of 8
     run.wait_first_checkpoint(optimiser)
+    service = '/landing_gear/simulator_0/evaluate'
+    dead = server_instances(run.node, service)
     victim.kill()
     run.simulator(0)
-    # The queue is lost 20 s after the last answer before the kill, then the rest of the
-    # run takes seconds: a deadline per request would take 20 s per queued request, minutes.
+    # The graph lists both processes, the dead one until its lease runs out.
+    wait_for(lambda: len(server_instances(run.node, service) | dead) == 2, 60, 'the new server')
     assert run.wait_done(timeout=150).tolist() == expected.tolist()
     log = optimiser.output()
-    lost = re.findall(r'simulator_0/evaluate: (?:service gone|no answer in [\d.]+ s) with \d+ '
-                      r'designs; re-sending them, and the (\d+) requests queued behind them', log)
-    assert lost and int(lost[0]) > 0, log
+    lost = re.findall(r'simulator_0/evaluate: (.+) with \d+ designs; re-sending them, and the '
+                      r'(\d+) requests queued behind them', log)
+    # 'service gone' when the graph shows only part of the new server for a moment
+    # (a request reader without its reply writer): re-sent at once too.
+    assert len(lost) == 1 and lost[0][0] in ('server restarted', 'service gone') \
+        and int(lost[0][1]) > 0, log
     assert 'no simulator answered' not in log
+
+
+def test_simulator_killed_mid_published_drop_and_restarted_gets_the_drop_again(run) -> None:
+    """A published drop (RunDrop, publish=true) whose simulator is SIGKILLed while it
+    publishes, and restarted at once, is re-sent to the new process under the same drop id
+    as soon as it appears, not once its deadline (service_timeout + Tf = 25 s) has passed."""
+    from lg_interfaces.msg import GearState
+    from rclpy.qos import qos_profile_sensor_data
+    (run.tmp / 'scm.yaml').write_text(QUICK_SCM + 'knee_k: 1\n')
+    samples: list[int] = []
+    run.node.create_subscription(GearState, '/landing_gear/gear_state',
+                                 lambda _: samples.append(1), qos_profile_sensor_data)
+    victim = run.simulator(0, real_time_factor=2.0)   # a 5 s drop publishes for 2.5 s
+    run.serving(0)
+    optimiser = run.optimiser([0], publish_drops='true')
+    wait_for(lambda: samples, 150, 'a published drop\n' + optimiser.output())
+    victim.kill()
+    run.simulator(0, real_time_factor=2.0)
+    wait_for(lambda: 'done' in run.statuses(), 120, "the run's 'done'\n" + optimiser.output())
+    log = optimiser.output()
+    lost = re.findall(r'run_drop: drop (\d+) lost: (.+); re-sending it when the simulator '
+                      r'answers', log)
+    assert len(lost) == 1 and lost[0][1] in ('the server restarted',
+                                              'the service left the graph'), log
+    assert 'got no answer' not in log and 'failed' not in log, log
 
 
 def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:

@@ -62,18 +62,15 @@ def test_a_bad_setting_exit_and_an_unrestartable_node_end_the_run_at_once(tmp_pa
     assert supervisor.starts('recorder') == 1
 
 
-def test_a_restart_waits_for_may_restart_and_stop_cancels_it(tmp_path) -> None:
-    lines: list[str] = []
-    allowed = []
-    supervisor = Supervisor({}, tmp_path, RestartPolicy(backoff=0.0), log=lines.append)
-    supervisor.start('simulator', exits(1), may_restart=lambda: bool(allowed))
-    poll_until(supervisor, lambda: any('waits until the graph' in line for line in lines))
-    time.sleep(0.2)
+def test_a_restart_waits_for_its_backoff_and_stop_cancels_it(tmp_path) -> None:
+    supervisor = Supervisor({}, tmp_path, RestartPolicy(backoff=0.5), log=lambda _: None)
+    supervisor.start('simulator', exits(1))
+    poll_until(supervisor, lambda: supervisor.nodes['simulator'].restart_at is not None)
     supervisor.poll()
-    assert supervisor.starts('simulator') == 1
-    allowed.append(True)
+    assert supervisor.starts('simulator') == 1          # still in its backoff
     poll_until(supervisor, lambda: supervisor.starts('simulator') == 2)
+    poll_until(supervisor, lambda: supervisor.nodes['simulator'].restart_at is not None)
     supervisor.stop(['simulator'], 5.0)
-    time.sleep(0.1)
+    time.sleep(1.2)                                     # past the second backoff (1 s)
     supervisor.poll()
     assert supervisor.starts('simulator') == 2          # stopped: not restarted again

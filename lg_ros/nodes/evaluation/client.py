@@ -8,13 +8,15 @@ says so, and never gives up on its own. It blocks the calling thread on futures 
 executor spinning in another thread completes.
 
 A simulator answers its queue in order, so when the oldest request it holds is lost (no
-answer by its deadline, or the service gone) every request queued behind it is re-sent
-too: a simulator SIGKILLed and restarted under the same name before DDS notices stays
-"ready" throughout, and the requests the dead process held would otherwise each wait out
-their own deadline. Only the designs of that oldest request, the one the simulator was
-working on, are charged an attempt; they are re-sent one design per request, so a design
-that kills or hangs every simulator is isolated and, after `retries` re-sends, reported
-failed while the designs that shared its request are answered.
+answer by its deadline, the service gone, or a new server process behind the service)
+every request queued behind it is re-sent too. A simulator SIGKILLed and restarted under
+the same name stays listed until DDS drops the dead process, about 20 s later; the new
+process is seen at once by its endpoint GID (`server_instances`), and the requests the
+dead one held are re-sent then, not when their deadlines pass. Only the designs of that
+oldest request, the one the simulator was working on, are charged an attempt; they are
+re-sent one design per request, so a design that kills or hangs every simulator is
+isolated and, after `retries` re-sends, reported failed while the designs that shared its
+request are answered.
 """
 from __future__ import annotations
 
@@ -28,7 +30,7 @@ import numpy as np
 
 from lg_ros.errors import LgError
 from lg_ros.model import METRIC_NAMES, Evaluation
-from lg_ros.nodes.evaluation.discovery import discover_evaluate_services
+from lg_ros.nodes.evaluation.discovery import discover_evaluate_services, server_instances
 from lg_ros.nodes.evaluation.probation import Probation
 from lg_ros.nodes.evaluation.waiting import EvaluationCancelled, WaitReport
 from lg_ros.nodes.qos import service_qos
@@ -46,6 +48,9 @@ class Simulator:
             0.5 * self.designs_per_s + 0.5 * speed
 
 
+GRAPH_CHECK_PERIOD = 0.25   # [s] between looks for a restarted server behind a service
+
+
 def request_deadline(queued_requests: int, timeout: float) -> float:
     """Seconds to wait for the `queued_requests`-th request queued at one simulator.
 
@@ -55,7 +60,8 @@ def request_deadline(queued_requests: int, timeout: float) -> float:
     measured speed would spot a dead simulator sooner, but on a loaded machine the speed
     changes under it, healthy requests time out, their re-sends queue behind the abandoned
     originals and the round never ends. A SIGKILLed simulator is usually noticed earlier
-    anyway: its service leaves the graph when DDS declares its participant gone.
+    anyway: its service leaves the graph when DDS declares its participant gone, or a
+    restarted one shows up as a new server process.
     """
     return timeout * max(1, int(queued_requests))
 
@@ -90,6 +96,7 @@ class ServiceEvaluator:
         self._node, self._namespace, self._group = node, discover_namespace, callback_group
         self.probation = Probation(EvaluateDesigns, logger=self._log)
         self._deadlines: dict[object, float] = {}   # future -> monotonic time it is lost at
+        self._served_by: dict[str, frozenset[bytes]] = {}   # service -> servers at the send
         self.simulators = [Simulator(name, node.create_client(
             EvaluateDesigns, name, callback_group=callback_group, qos_profile=service_qos()))
             for name in services]
@@ -184,6 +191,7 @@ class ServiceEvaluator:
         start = 0
         for sim, share in zip(live, shares):
             first = len(calls)   # this simulator's requests queue behind each other
+            self._served_by[sim.service] = server_instances(self._node, sim.service)
             mine = pending[start:start + share]
             alone = int(suspect[mine].sum())
             chunks = [mine[i:i + 1] for i in range(alone)] + [
@@ -208,7 +216,7 @@ class ServiceEvaluator:
     def _collect(self, calls):
         """Yield (call, charged) for each call once it is answered, or lost with the whole
         queue at its simulator; charged marks the oldest call of a lost queue."""
-        waiting = list(calls)
+        waiting, next_graph_check = list(calls), time.monotonic() + GRAPH_CHECK_PERIOD
         while waiting:
             if self._cancelled():
                 for sim, _, future, _ in waiting:
@@ -233,6 +241,11 @@ class ServiceEvaluator:
                 if sim.service not in lost and (now > lost_at or not sim.client.service_is_ready()):
                     lost[sim.service] = (f'no answer in {lost_at - sent:.1f} s' if now > lost_at
                                          else 'service gone')
+            if now > next_graph_check:
+                next_graph_check = now + GRAPH_CHECK_PERIOD
+                for service in {c[0].service for c in unanswered} - lost.keys():
+                    if server_instances(self._node, service) - self._served_by[service]:
+                        lost[service] = 'server restarted'
             still = [call for call in unanswered if call[0].service not in lost]
             for service, why in lost.items():
                 queue = [call for call in unanswered if call[0].service == service]

@@ -1,4 +1,5 @@
-"""Every EvaluateDesigns service under a namespace, as the ROS graph lists them now."""
+"""What the ROS graph lists now: the EvaluateDesigns services under a namespace, and the
+server processes behind one service."""
 from __future__ import annotations
 
 EVALUATE_TYPE = 'lg_interfaces/srv/EvaluateDesigns'
@@ -9,3 +10,16 @@ def discover_evaluate_services(node, namespace: str) -> list[str]:
     prefix = namespace.rstrip('/') + '/'
     return sorted(name for name, types in node.get_service_names_and_types()
                   if EVALUATE_TYPE in types and name.startswith(prefix))
+
+
+def server_instances(node, service: str) -> frozenset[bytes]:
+    """The endpoint GIDs of the readers of `service`'s request topic: one per server.
+
+    A server SIGKILLed and restarted under the same name keeps the service listed (DDS
+    drops the dead process only when its participant lease runs out, about 20 s), but the
+    new process shows up at once as a GID not seen before; requests sent before it
+    appeared never reach it. Empty on an rmw that names service topics otherwise (the
+    Fast DDS and Cyclone DDS rmws use rq/<service>Request)."""
+    topic = 'rq' + node.resolve_service_name(service) + 'Request'
+    return frozenset(bytes(info.endpoint_gid) for info in
+                     node.get_subscriptions_info_by_topic(topic, no_mangle=True))
