@@ -141,9 +141,10 @@ def pipeline(tmp_path):
         p.close()
 
 
-def read_bag(bag: Path) -> tuple[np.ndarray | None, list[int], int]:
-    """The last Pareto set (sorted rows), the DropResult ids, and the message count, read with
-    rosbags; the same count must come out of `mcap` + `mcap-ros2-support` decoding."""
+def read_bag(bag: Path) -> tuple[np.ndarray | None, list[tuple[int, tuple]], int]:
+    """The last Pareto set (sorted rows), the (drop id, design) of every DropResult, and the
+    message count, read with rosbags; the same count must come out of `mcap` +
+    `mcap-ros2-support` decoding."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.highlevel import AnyReader
@@ -154,7 +155,8 @@ def read_bag(bag: Path) -> tuple[np.ndarray | None, list[int], int]:
             if conn.topic == '/landing_gear/scm/pareto':
                 pareto = reader.deserialize(raw, conn.msgtype).designs
             elif conn.topic == '/landing_gear/drop_result':
-                ids.append(int(reader.deserialize(raw, conn.msgtype).drop_id))
+                msg = reader.deserialize(raw, conn.msgtype)
+                ids.append((int(msg.drop_id), tuple(msg.design)))
     decoded = 0
     for path in bag.glob('*.mcap'):
         with path.open('rb') as f:
@@ -164,15 +166,21 @@ def read_bag(bag: Path) -> tuple[np.ndarray | None, list[int], int]:
     return (None if pareto is None else scm_reference.sorted_rows(pareto)), ids, count
 
 
-def assert_finished_like_undisturbed(p: Pipeline, code: int) -> list[int]:
+def assert_finished_like_undisturbed(p: Pipeline, code: int) -> None:
     expected, total = scm_reference.undisturbed_pareto(SCM)
     assert code == 0, p.output()[-4000:]
     pareto, ids, _ = read_bag(p.bag)
     assert pareto is not None and pareto.tolist() == expected.tolist()
     assert re.search(rf'^{total} evaluations, \d+ cache hits(, \d+ node restarts)?, pipeline '
                      r'wall time', p.output(), re.M), p.output()[-3000:]
-    assert len(ids) == len(set(ids)), 'a drop id was handed out twice'
-    return ids
+    # A simulator killed after publishing a request's results but before answering it has
+    # them published again by the re-send, under the same ids: a repeat, never one id for
+    # two designs.
+    designs_of: dict[int, set] = {}
+    for drop_id, design in ids:
+        designs_of.setdefault(drop_id, set()).add(design)
+    assert all(len(d) == 1 for d in designs_of.values()), 'a drop id was given to two designs'
+    assert len(designs_of) >= total, (len(designs_of), total)   # every evaluation recorded
 
 
 def restart_lines(p: Pipeline, node: str) -> list[str]:
