@@ -44,8 +44,9 @@ def diagnostics_qos(depth: int = 100) -> QoSProfile:
 
 
 def clock_qos() -> QoSProfile:
-    """/clock as rclpy's time source subscribes to it (reliable is compatible with both)."""
-    return _reliable(10, DurabilityPolicy.VOLATILE)
+    """/clock as rclpy's time source subscribes to it (reliable is compatible with both),
+    deep enough that a recorder a few ms behind still gets every tick of a burst."""
+    return _reliable(1000, DurabilityPolicy.VOLATILE)
 
 
 def recording_qos(offered: list[QoSProfile]) -> QoSProfile:

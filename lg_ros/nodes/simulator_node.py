@@ -13,6 +13,7 @@ gets an error per design; nothing in a request can stop the node serving.
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
@@ -437,6 +438,11 @@ def _msgtype(msg_type) -> str:
 
 def main(args: list[str] | None = None) -> int:
     from lg_ros.live.args import foxglove_args  # --foxglove-port N -> -p foxglove_port:=N
+    # A published drop is 25 000 messages in a burst. Fast DDS's default synchronous mode
+    # sends each one inside publish(); asynchronous mode hands them to its sender thread,
+    # on the other core, and the drop goes out in about two thirds of the time. A user's
+    # own setting wins.
+    os.environ.setdefault('RMW_FASTRTPS_PUBLICATION_MODE', 'ASYNCHRONOUS')
     try:
         argv = foxglove_args(list(sys.argv if args is None else args))
     except ConfigError as exc:
