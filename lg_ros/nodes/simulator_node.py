@@ -32,6 +32,7 @@ from lg_ros.model import (METRIC_NAMES, MODELS, PARAM_NAMES, STEP, TIRE_MODELS, 
                           simulate_drop, validate_designs, warm_up)
 from lg_ros.nodes.acked import AckedPublisher
 from lg_ros.nodes.conversions import MAX_DROP_ID, drop_result_msg, series_messages
+from lg_ros.nodes.drop_result_cdr import drop_results_cdr
 from lg_ros.nodes.diagnostics import ERROR, OK, WARN, Health, NodeDiagnostics, Rate
 from lg_ros.nodes.landing_condition import condition_of, request_gear
 from lg_ros.nodes.parameters import (Param, check, declare, finite_non_negative,
@@ -273,13 +274,14 @@ class SimulatorNode(Node):
         ids = self._take_ids(published, request.drop_ids if published else [])
         self.results.reserve(published)
         # No time series, so no time on the timeline: the results sit at its head.
-        head, condition = self.timeline.head_ns, condition_of(gear)
-        for i in range(published):
-            self._publish_result(drop_result_msg(
-                drop_id=ids[i], stamp_ns=head, model=model,
-                tire_model=tire, design=designs[i], objectives=objectives[i],
-                metrics={name: metrics[name][i] for name in METRIC_NAMES}, ok=ok[i],
-                bottomed=bottomed[i], error=errors[i], condition=condition))
+        head = self.timeline.head_ns
+        for data in drop_results_cdr(
+                drop_ids=ids[:published], stamp_ns=head, model=model, tire_model=tire,
+                designs=designs[:published], objectives=objectives[:published],
+                metrics={name: values[:published] for name, values in metrics.items()},
+                ok=ok[:published], bottomed=bottomed[:published], errors=errors[:published],
+                condition=condition_of(gear)):
+            self._publish_result(data, head)
         if published:
             self._tick(head)
         self._account(valid.size, next((e for e in errors if e), ''), refused=bool(error))
@@ -330,7 +332,7 @@ class SimulatorNode(Node):
             bottomed=result is not None and result.bottomed,
             error=error if result is None else result.error, condition=condition_of(gear))
         self.results.reserve(1)
-        self._publish_result(msg)
+        self._publish_result(msg, self.timeline.head_ns)
         self._tick(self.timeline.head_ns)
         self._account(0 if result is None else 1, msg.error, refused=result is None)
         response.result = msg
@@ -391,13 +393,17 @@ class SimulatorNode(Node):
             self.get_logger().warning(f'{publisher.topic}: {count} of {wanted} '
                                       'readers after subscriber_timeout; publishing anyway')
 
-    def _publish_result(self, msg) -> None:
+    def _publish_result(self, msg, stamp_ns: int) -> None:
+        """A DropResult, as a message or already serialised (`drop_results_cdr`)."""
         if self.results.backlog == 0:
             self._wait_for_readers(self.results)
         self.results.publish(msg)
-        if self.live is not None:
-            ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            self.live.log_message(self.results.topic, msg, ns)
+        if self.live is None:
+            return
+        if not isinstance(msg, bytes):
+            self.live.log_message(self.results.topic, msg, stamp_ns)
+        elif self.live.wanted(self.results.topic):
+            self.live.log(self.results.topic, msg, stamp_ns)
 
     def _tick(self, stamp_ns: int) -> None:
         """Advance /clock, never backwards (other simulators of the run publish it too)."""
