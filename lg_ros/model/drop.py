@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
+import numba
 import numpy as np
 
 from lg_ros.errors import DesignError
@@ -310,12 +311,26 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
                metrics: np.ndarray, status: np.ndarray) -> None:
     """drop_batch on designs (B, 4): one structure, per-design parameters and u(0) (s0)."""
     prob = _problem(p, model, step_ladder())
-    rows = _design_rows(p, designs)
+    # drop_batch's prange gives each thread one contiguous block of rows. Neighbouring
+    # designs (an SCM batch comes in cell order) take alike long, so blocks of them leave
+    # a thread idle while another finishes the long drops: deal the rows out in turn.
+    order = _dealt_order(designs.shape[0], numba.get_num_threads())
+    dealt = designs[order]
+    rows = _design_rows(p, dealt)
     n = prob.structure.n
-    u_inits = np.zeros((designs.shape[0], n))
-    u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
+    u_inits = np.zeros((dealt.shape[0], n))
+    u_inits[:, :4 if n == 8 else 1] = (-dealt[:, 0] * p.A / p.k_stop)[:, None]
+    dealt_metrics, dealt_status = np.empty_like(metrics), np.empty_like(status)
     core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP, TOL_DISPLACEMENT,
-                    TOL_VELOCITY, True, metrics, status)
+                    TOL_VELOCITY, True, dealt_metrics, dealt_status)
+    metrics[order] = dealt_metrics
+    status[order] = dealt_status
+
+
+def _dealt_order(count: int, threads: int) -> np.ndarray:
+    """Row indices that put every threads-th row into the same contiguous block:
+    0, t, 2t, ..., 1, t + 1, ... for t threads."""
+    return np.argsort(np.arange(count) % max(1, threads), kind='stable')
 
 
 def warm_up(params: GearParams | None = None, model: str = 'flexible',
