@@ -16,7 +16,6 @@ solves for 2 unknowns per stage, whatever the number of DOF.
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from lg_ros.model.laws import strut_law, tire_law

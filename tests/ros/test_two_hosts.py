@@ -224,6 +224,11 @@ class Optimisation:
         if 'progress' in self.procs:   # a monitor sees the end before the nodes go
             self.wait("'done' on the progress topic", lambda: any(
                 status == 'done' for status, _ in self.progress_seen()), 30)
+        # A run of a few seconds may end before the recorder has discovered the optimiser;
+        # its latched outputs reach the recorder once it has, so stop only then.
+        recorder_log = self.procs['recorder'].log_path
+        self.wait('the recorder recording the Pareto set', lambda: 'recording '
+                  '/landing_gear/scm/pareto' in recorder_log.read_text(errors='replace'), 30)
         codes = self.stop()
         assert codes['recorder'] == 0, self.procs['recorder'].log_tail(40)
         return read_run(self.bags / self.name)
