@@ -5,8 +5,8 @@ Building an rclpy message and serialising it costs about 45 us a design, a tenth
 drop itself; packing the same bytes with `struct` costs about 3 us. The layout is
 DropResult's (msg_defs/msg/DropResult.msg) in little-endian plain CDR, as rmw writes it:
 a 4-byte encapsulation header, then each field aligned to its size from the payload's
-start, strings as a uint32 length (with the NUL) and their bytes. The encoder is checked
-byte for byte against rclpy's serialisation in tests/ros/test_drop_result_cdr.py.
+start, strings as a uint32 length (with the NUL) and their bytes; padding is zero.
+tests/ros/test_drop_result_cdr.py decodes it with rclpy and with rosbags.
 """
 from __future__ import annotations
 
@@ -24,28 +24,24 @@ from lg_ros.nodes.timeline import NS
 ENCAPSULATION = b'\x00\x01\x00\x00'   # CDR, little endian
 
 
-def _pad(offset: int, size: int) -> tuple[str, int]:
-    pad = -offset % size
-    return 'x' * pad, offset + pad
+def _string(length: int) -> list[tuple[int, str, int]]:
+    """A string of `length` bytes: its uint32 length (with the NUL), then the bytes."""
+    return [(4, 'I', 4), (1, f'{length + 1}s', length + 1)]
 
 
 @lru_cache(maxsize=64)
 def _layout(frame_id: int, model: int, tire_model: int, error: int) -> struct.Struct:
     """The struct of one DropResult whose strings have these byte lengths (without NUL)."""
-    fmt, offset = '<iI', 8                               # header.stamp sec, nanosec
-    for i, length in enumerate((frame_id, None, model, tire_model)):
-        pad, offset = _pad(offset, 4)
-        if length is None:                               # drop_id, between the strings
-            fmt, offset = fmt + pad + 'I', offset + 4
-            continue
-        fmt, offset = fmt + pad + f'I{length + 1}s', offset + 4 + length + 1
-    pad, offset = _pad(offset, 8)
     doubles = 4 + 4 + len(METRIC_NAMES)                  # design, objectives, metrics
-    fmt, offset = fmt + pad + f'{doubles}d??', offset + 8 * doubles + 2
-    pad, offset = _pad(offset, 4)
-    fmt, offset = fmt + pad + f'I{error + 1}s', offset + 4 + error + 1
-    pad, offset = _pad(offset, 8)
-    return struct.Struct(fmt + pad + f'{len(CONDITION_NAMES)}d')
+    fields = [(4, 'i', 4), (4, 'I', 4), *_string(frame_id),   # header: stamp, frame_id
+              (4, 'I', 4), *_string(model), *_string(tire_model),   # drop_id, ...
+              (8, f'{doubles}d', 8 * doubles), (1, '??', 2),   # ..., ok, bottomed
+              *_string(error), (8, f'{len(CONDITION_NAMES)}d', 8 * len(CONDITION_NAMES))]
+    fmt, offset = '<', 0                                 # (alignment, code, size)
+    for align, code, size in fields:
+        pad = -offset % align
+        fmt, offset = fmt + 'x' * pad + code, offset + pad + size
+    return struct.Struct(fmt)
 
 
 def drop_results_cdr(*, drop_ids: Sequence[int], stamp_ns: int, model: str, tire_model: str,

@@ -275,14 +275,12 @@ class SimulatorNode(Node):
         self.results.reserve(published)
         # No time series, so no time on the timeline: the results sit at its head.
         head = self.timeline.head_ns
-        for data in drop_results_cdr(
-                drop_ids=ids[:published], stamp_ns=head, model=model, tire_model=tire,
-                designs=designs[:published], objectives=objectives[:published],
-                metrics={name: values[:published] for name, values in metrics.items()},
-                ok=ok[:published], bottomed=bottomed[:published], errors=errors[:published],
-                condition=condition_of(gear)):
-            self._publish_result(data, head)
         if published:
+            for data in drop_results_cdr(
+                    drop_ids=ids, stamp_ns=head, model=model, tire_model=tire,
+                    designs=designs, objectives=objectives, metrics=metrics, ok=ok,
+                    bottomed=bottomed, errors=errors, condition=condition_of(gear)):
+                self._publish_result(data, head)
             self._tick(head)
         self._account(valid.size, next((e for e in errors if e), ''), refused=bool(error))
         response.objectives = objectives.ravel()

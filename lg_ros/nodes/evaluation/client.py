@@ -11,7 +11,7 @@ A simulator answers its queue in order, so when the oldest request it holds is l
 answer by its deadline, the service gone, or a new server process behind the service)
 every request queued behind it is re-sent too. A simulator SIGKILLed and restarted under
 the same name stays listed until DDS drops the dead process, about 20 s later; the new
-process is seen at once by its endpoint GID (`server_instances`), and the requests the
+process is seen at once by its endpoint GID (`RestartWatch`), and the requests the
 dead one held are re-sent then, not when their deadlines pass. Only the designs of that
 oldest request, the one the simulator was working on, are charged an attempt; they are
 re-sent one design per request, so a design that kills or hangs every simulator is
@@ -30,7 +30,7 @@ import numpy as np
 
 from lg_ros.errors import LgError
 from lg_ros.model import METRIC_NAMES, Evaluation
-from lg_ros.nodes.evaluation.discovery import discover_evaluate_services, server_instances
+from lg_ros.nodes.evaluation.discovery import RestartWatch, discover_evaluate_services
 from lg_ros.nodes.evaluation.probation import Probation
 from lg_ros.nodes.evaluation.waiting import EvaluationCancelled, WaitReport
 from lg_ros.nodes.qos import service_qos
@@ -46,9 +46,6 @@ class Simulator:
         speed = designs / max(seconds, 1e-6)
         self.designs_per_s = speed if math.isnan(self.designs_per_s) else \
             0.5 * self.designs_per_s + 0.5 * speed
-
-
-GRAPH_CHECK_PERIOD = 0.25   # [s] between looks for a restarted server behind a service
 
 
 def request_deadline(queued_requests: int, timeout: float) -> float:
@@ -96,7 +93,7 @@ class ServiceEvaluator:
         self._node, self._namespace, self._group = node, discover_namespace, callback_group
         self.probation = Probation(EvaluateDesigns, logger=self._log)
         self._deadlines: dict[object, float] = {}   # future -> monotonic time it is lost at
-        self._served_by: dict[str, frozenset[bytes]] = {}   # service -> servers at the send
+        self._restarts: dict[str, RestartWatch] = {}   # service -> since its latest send
         self.simulators = [Simulator(name, node.create_client(
             EvaluateDesigns, name, callback_group=callback_group, qos_profile=service_qos()))
             for name in services]
@@ -191,7 +188,7 @@ class ServiceEvaluator:
         start = 0
         for sim, share in zip(live, shares):
             first = len(calls)   # this simulator's requests queue behind each other
-            self._served_by[sim.service] = server_instances(self._node, sim.service)
+            self._restarts[sim.service] = RestartWatch(self._node, sim.service)
             mine = pending[start:start + share]
             alone = int(suspect[mine].sum())
             chunks = [mine[i:i + 1] for i in range(alone)] + [
@@ -216,7 +213,7 @@ class ServiceEvaluator:
     def _collect(self, calls):
         """Yield (call, charged) for each call once it is answered, or lost with the whole
         queue at its simulator; charged marks the oldest call of a lost queue."""
-        waiting, next_graph_check = list(calls), time.monotonic() + GRAPH_CHECK_PERIOD
+        waiting = list(calls)
         while waiting:
             if self._cancelled():
                 for sim, _, future, _ in waiting:
@@ -241,11 +238,9 @@ class ServiceEvaluator:
                 if sim.service not in lost and (now > lost_at or not sim.client.service_is_ready()):
                     lost[sim.service] = (f'no answer in {lost_at - sent:.1f} s' if now > lost_at
                                          else 'service gone')
-            if now > next_graph_check:
-                next_graph_check = now + GRAPH_CHECK_PERIOD
-                for service in {c[0].service for c in unanswered} - lost.keys():
-                    if server_instances(self._node, service) - self._served_by[service]:
-                        lost[service] = 'server restarted'
+            for service in {c[0].service for c in unanswered} - lost.keys():
+                if self._restarts[service].restarted():
+                    lost[service] = 'server restarted'
             still = [call for call in unanswered if call[0].service not in lost]
             for service, why in lost.items():
                 queue = [call for call in unanswered if call[0].service == service]

@@ -2,6 +2,8 @@
 server processes behind one service."""
 from __future__ import annotations
 
+import time
+
 EVALUATE_TYPE = 'lg_interfaces/srv/EvaluateDesigns'
 
 
@@ -23,3 +25,21 @@ def server_instances(node, service: str) -> frozenset[bytes]:
     topic = 'rq' + node.resolve_service_name(service) + 'Request'
     return frozenset(bytes(info.endpoint_gid) for info in
                      node.get_subscriptions_info_by_topic(topic, no_mangle=True))
+
+
+class RestartWatch:
+    """Whether a new server process has appeared behind `service` since this was made (a
+    restart the graph alone does not show, see `server_instances`); the graph is read at
+    most every `period` s."""
+
+    def __init__(self, node, service: str, period: float = 0.25) -> None:
+        self._node, self._service, self._period = node, service, period
+        self._known = server_instances(node, service)
+        self._next_look = time.monotonic() + period
+
+    def restarted(self) -> bool:
+        now = time.monotonic()
+        if now < self._next_look:
+            return False
+        self._next_look = now + self._period
+        return bool(server_instances(self._node, self._service) - self._known)

@@ -7,7 +7,7 @@ longer than a short `service_timeout`), and its simulator answers nothing else m
 publish the drop twice: once its deadline has passed, the simulator is pinged on the
 EvaluateDesigns service beside run_drop (see `probation`). Only when the ping is answered
 and the drop still is not, the service left the graph, or a new server process appeared
-behind it (a restart: `server_instances`), was the request lost; it is then
+behind it (a restart: `RestartWatch`), was the request lost; it is then
 re-sent under the same drop id once a simulator answers. Meanwhile the status says
 'waiting for simulators'. A drop is never given up on: only cancelling the run ends it.
 """
@@ -18,8 +18,8 @@ from collections.abc import Callable
 
 from lg_interfaces.srv import EvaluateDesigns, RunDrop
 
-from lg_ros.nodes.evaluation.client import GRAPH_CHECK_PERIOD, Simulator
-from lg_ros.nodes.evaluation.discovery import server_instances
+from lg_ros.nodes.evaluation.client import Simulator
+from lg_ros.nodes.evaluation.discovery import RestartWatch
 from lg_ros.nodes.evaluation.probation import Probation
 from lg_ros.nodes.evaluation.waiting import EvaluationCancelled, WaitReport
 from lg_ros.nodes.qos import service_qos
@@ -57,9 +57,9 @@ class DropPublisher:
             while not self._ready():
                 wait.tick(self.service)
                 time.sleep(0.05)
-            served_by = server_instances(self._node, self.service)
+            restarts = RestartWatch(self._node, self.service)
             future = self.client.call_async(request)
-            why = self._await(future, request.drop_id, deadline, wait, served_by)
+            why = self._await(future, request.drop_id, deadline, wait, restarts)
             if why is None:
                 wait.end(self.service)
                 return future.result().result
@@ -77,11 +77,10 @@ class DropPublisher:
                 or self.probation.usable(self._pinged))
 
     def _await(self, future, drop_id: int, allowed: float, wait: WaitReport,
-               served_by: frozenset[bytes]) -> str | None:
+               restarts: RestartWatch) -> str | None:
         """None once answered; else why the request is lost."""
         sent = time.monotonic()
         deadline, suspected, answered_ping = sent + allowed, False, None
-        next_graph_check = sent + GRAPH_CHECK_PERIOD
         while not (future.done() and future.result() is not None):
             now = time.monotonic()
             if self._cancelled():
@@ -89,10 +88,8 @@ class DropPublisher:
                 raise EvaluationCancelled('cancelled during run_drop')
             if not self.client.service_is_ready():
                 return 'lost: the service left the graph'
-            if now > next_graph_check:
-                next_graph_check = now + GRAPH_CHECK_PERIOD
-                if server_instances(self._node, self.service) - served_by:
-                    return 'lost: the server restarted'
+            if restarts.restarted():
+                return 'lost: the server restarted'
             if now > deadline:
                 wait.tick(f'{self.service}: no answer for drop {drop_id} in {now - sent:.0f} s')
                 if not self._node.count_services(self._pinged.service):   # none to ping
