@@ -36,16 +36,19 @@ METRIC_UNITS: dict[str, str] = {'efficiency': '-', 'peak_tire_force': 'N',
 # The output grid: the fuselage displacement for t_b and simulate_drop's time series are
 # sampled every STEP (interpolated between the integrator's own steps).
 STEP = 1e-3
-# The integrator's step ladder: MIN_STEP * 2^k for k < STEP_RUNGS (25 us ... 25.6 ms), and
-# the local error tolerances that choose the rung. Measured against the Radau reference
-# (README "Simulating a drop"): t_b needs the tight displacement tolerance (at 1e-6 m it
-# was 0.077 s off on some designs, against 0.003 s here); at 1e-2 m/s instead of 1e-4 on
-# the rates, F3 of the flexible Table-3 corner +--+ was 1.1 % off.
-MIN_STEP = 25e-6
+# The integrator's step ladder: MIN_STEP * sqrt(2)^k for k < STEP_RUNGS (6.25 us ... 25.6
+# ms), and the local error tolerances that choose the rung. Measured against the Radau
+# reference (README "Simulating a drop"): t_b needs the tight displacement tolerance (at
+# 1e-6 m it was 0.077 s off on some designs, against 0.003 s here); at 1e-2 m/s on the rates,
+# F3 of the flexible Table-3 corner +--+ was 1.1 % off. The bottom rung is below the
+# microseconds in which the oil damper brakes the rod-end nodes when the strut leaves its
+# extension stop: with a 25 us floor those steps passed their tolerance up to 1e4-fold and
+# the strut-force peak at the release, hence the efficiency, was 0.17 % off.
+MIN_STEP = 6.25e-6
 LADDER_RATIO = 2.0 ** 0.5
-STEP_RUNGS = 21
+STEP_RUNGS = 25
 TOL_DISPLACEMENT = 1e-7    # m, on the stroke, tire deflection and fuselage displacement
-TOL_VELOCITY = 1e-4        # m/s, on their rates
+TOL_VELOCITY = 4e-4        # m/s, on their rates
 
 _TIRE_CODES = {'linear': core.TIRE_LINEAR, 'hertz': core.TIRE_HERTZ, 'hybrid': core.TIRE_HYBRID}
 _METRIC_INDEX = {'efficiency': core.M_EFFICIENCY, 'peak_tire_force': core.M_PEAK_TIRE,
