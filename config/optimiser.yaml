@@ -8,7 +8,7 @@
     run_name: ''                # '' = run-<date>-<time>
     bags_dir: bags
     state_dir: ''               # '' = <bags_dir>/<run_name>.state/ (checkpoint, drop_ids)
-    checkpoint: ''              # '' = <state_dir>/scm_checkpoint.npz; 'none' = off
+    checkpoint: ''              # '' = <state_dir>/scm_checkpoint.bin; 'none' = off
     autostart: false            # optimise at start-up, without an Optimise goal
     evaluate_services: ['/landing_gear/simulator/evaluate']
     run_drop_service: ''        # '' = beside the first evaluate service

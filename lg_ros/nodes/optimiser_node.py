@@ -71,7 +71,7 @@ PARAMS = [
     Param('bags_dir', 'bags', 'parent directory of the run bags and states', read_only=True),
     Param('state_dir', '', "'' = <bags_dir>/<run_name>.state: checkpoint, drop_ids",
           read_only=True),
-    Param('checkpoint', '', "'' = <state_dir>/scm_checkpoint.npz; 'none' = off", read_only=True),
+    Param('checkpoint', '', "'' = <state_dir>/scm_checkpoint.bin; 'none' = off", read_only=True),
     Param('autostart', False, 'optimise at start-up without an action goal', read_only=True),
     Param('evaluate_services', ['/landing_gear/simulator/evaluate'],
           "the simulators' EvaluateDesigns services", read_only=True),
@@ -121,7 +121,7 @@ class OptimiserNode(Node):
         # the same run name must find the state of the run it resumes.
         self.state_dir = Path(values['state_dir'] or state_dir(values['bags_dir'], self.run_name))
         self.checkpoint = None if values['checkpoint'] == 'none' else Path(
-            values['checkpoint'] or self.state_dir / 'scm_checkpoint.npz')
+            values['checkpoint'] or self.state_dir / 'scm_checkpoint.bin')
         self.evaluate_services = [s for s in values['evaluate_services'] if s]
         namespace = values['evaluate_namespace']
         if not self.evaluate_services and not namespace:

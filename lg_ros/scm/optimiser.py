@@ -189,15 +189,16 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
     started = time.perf_counter()
     state = {'level': 0}
 
+    saved = None if checkpoint is None else ckpt.Checkpoint(checkpoint, key)
+
     def save(cache: EvaluationCache) -> None:
-        if checkpoint is not None:
-            X, F, ok = cache.arrays()
-            ckpt.save(checkpoint, key, X, F, ok, level=state['level'])
+        if saved is not None:
+            saved.append(*cache.latest_batch(), level=state['level'])
 
     cache = EvaluationCache(problem, on_batch=save)
     n_resumed = 0
-    if checkpoint is not None:
-        stored = ckpt.load(checkpoint, key)
+    if saved is not None:
+        stored = saved.load()
         if stored is not None:
             cache.preload(*stored)
             n_resumed = cache.size

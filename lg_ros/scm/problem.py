@@ -71,12 +71,10 @@ class EvaluationCache:
             self._store(np.asarray(X, float), np.asarray(F, float), np.asarray(ok, bool),
                         reached=False)
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """All cached designs, objectives and ok flags, in evaluation order."""
-        if not self._x:
-            m = self.m or 0
-            return np.zeros((0, self.dim)), np.zeros((0, m)), np.zeros(0, bool)
-        return np.concatenate(self._x), np.concatenate(self._f), np.concatenate(self._ok)
+    def latest_batch(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Designs, objectives and ok flags of the batch stored last (what `on_batch`
+        announces)."""
+        return self._x[-1], self._f[-1], self._ok[-1]
 
     def _store(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray, reached: bool = True) -> None:
         if self.m is None:

@@ -55,7 +55,7 @@ class Pipeline:
 
     @property
     def checkpoint(self) -> Path:
-        return self.bags / f'{self.run_name}.state' / 'scm_checkpoint.npz'
+        return self.bags / f'{self.run_name}.state' / 'scm_checkpoint.bin'
 
     def node_log(self, node: str) -> str:
         return (self.bags / '.logs' / self.run_name / f'{node}.log').read_text(errors='replace')

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lg_ros.scm.checkpoint import read as read_checkpoint
 from lg_ros.nodes.evaluation.discovery import server_instances
 from support import scm_reference
 from support.ros_helpers import (NodeProcess, private_domain_id, rclpy_context, ros_env,
@@ -78,7 +79,7 @@ class Run:
     @property
     def checkpoint(self) -> Path:
         # The state lives beside the bag, not in it: the recorder never reuses a bag.
-        return self.tmp / 'bags' / 'fault.state' / 'scm_checkpoint.npz'
+        return self.tmp / 'bags' / 'fault.state' / 'scm_checkpoint.bin'
 
     def wait_first_checkpoint(self, optimiser: NodeProcess) -> None:
         """Until the optimiser has checkpointed its first batch: the second is in flight
@@ -218,9 +219,7 @@ def test_optimiser_killed_resumes_from_its_checkpoint(run) -> None:
     checkpoint = run.checkpoint
     run.wait_first_checkpoint(first)   # killed with the second batch in flight
     first.kill()
-    from lg_ros.scm.checkpoint import load as _  # noqa: F401  (the format the node wrote)
-    with np.load(checkpoint) as saved:
-        saved_designs = len(saved['X'])
+    saved_designs = len(read_checkpoint(checkpoint).X)
     assert 0 < saved_designs < total
     run.pareto = None
     resumed_from = len(run.progress)

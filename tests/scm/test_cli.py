@@ -21,7 +21,7 @@ def run(tmp_path_factory):
     # 3^4 coarse cells only: ~130 drops through the whole pipeline (refinement is tested
     # in test_optimise.py; the quick config's own run is in bench/bench_scm.py)
     proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--set', 'divisions=3',
-               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.npz'),
+               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.ckpt'),
                '--out', str(out), timeout=600)
     assert proc.returncode == 0, proc.stderr
     return out, proc
@@ -51,7 +51,7 @@ def test_outputs(run):
 def test_rerun_resumes_from_the_checkpoint_without_simulating(run):
     out, first = run
     proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--set', 'divisions=3',
-               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.npz'),
+               '--set', 'levels=0', '--set', 'knee_k=5', '--checkpoint', str(out / 'ck.ckpt'),
                '--out', str(out / 'again'), '--no-progress', '--choose', 'paper', timeout=600)
     assert proc.returncode == 0, proc.stderr
     a = json.loads((out / 'summary.json').read_text())
@@ -81,5 +81,5 @@ def test_bad_input_is_one_line_exit_2(args, needle, tmp_path):
 def test_checkpoint_of_other_settings_is_refused(run, tmp_path):
     out, _ = run
     proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--checkpoint',
-               str(out / 'ck.npz'), '--out', str(tmp_path), '--no-progress', timeout=120)
+               str(out / 'ck.ckpt'), '--out', str(tmp_path), '--no-progress', timeout=120)
     assert proc.returncode == 2 and 'different settings' in proc.stderr

@@ -12,6 +12,7 @@ import pytest
 
 from lg_ros.errors import ConfigError
 from lg_ros.scm import PERIODIC, SINK, non_dominated, optimise
+from lg_ros.scm.checkpoint import read as read_checkpoint
 from lg_ros.scm.pareto import dominated_by
 
 from support import TESTS, child_pythonpath
@@ -112,9 +113,9 @@ def test_progress_reports_every_batch():
 
 
 def test_checkpoint_resume_in_process_and_refusal(tmp_path):
-    ck = tmp_path / 'run.npz'
+    ck = tmp_path / 'run.ckpt'
     first = optimise(TwoPoints(), 10, levels=1, checkpoint=str(ck))
-    assert ck.exists() and not (tmp_path / 'run.npz.tmp').exists()
+    assert ck.exists() and not (tmp_path / 'run.ckpt.tmp').exists()
     p = TwoPoints()
     again = optimise(p, 10, levels=1, checkpoint=str(ck))
     assert p.calls == [] and again.n_resumed == first.n_evaluations
@@ -166,11 +167,10 @@ def test_a_resumed_run_counts_evaluations_and_hits_like_an_undisturbed_one(
         return result, seen
 
     reference, expected = counts(TwoPoints())
-    ck = tmp_path / 'run.npz'
+    ck = tmp_path / 'run.ckpt'
     with pytest.raises(Interrupted):
         counts(DiesAfter(batches_before_kill), str(ck))
-    with np.load(ck) as data:
-        saved = len(data['X'])
+    saved = len(read_checkpoint(ck).X)
     p = DiesAfter(10 ** 9)                   # the same problem type: the checkpoint fits
     resumed, seen = counts(p, str(ck))
     # every progress report of the replay equals the undisturbed run's at the same step
@@ -185,7 +185,7 @@ def test_a_resumed_run_counts_evaluations_and_hits_like_an_undisturbed_one(
 
 @pytest.mark.parametrize('kill_after_level1_lines', [0, 3])
 def test_sigkill_mid_level_then_resume_gives_the_same_set(tmp_path, kill_after_level1_lines):
-    ck, log1, log2 = tmp_path / 'ck.npz', tmp_path / 'log1.txt', tmp_path / 'log2.txt'
+    ck, log1, log2 = tmp_path / 'ck.ckpt', tmp_path / 'log1.txt', tmp_path / 'log2.txt'
     env = dict(os.environ, PYTHONPATH=child_pythonpath())
     driver = [sys.executable, str(TESTS / 'support' / 'resume_driver.py'), str(ck)]
     proc = subprocess.Popen(driver + [str(log1), str(tmp_path / 'r1.npz')], env=env,
@@ -201,8 +201,7 @@ def test_sigkill_mid_level_then_resume_gives_the_same_set(tmp_path, kill_after_l
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL and not (tmp_path / 'r1.npz').exists()
-    with np.load(ck) as data:
-        checkpointed = {row.tobytes() for row in data['X']}
+    checkpointed = {row.tobytes() for row in read_checkpoint(ck).X}
     first = _batches(log1)
     assert checkpointed and checkpointed <= set().union(*first)
 
@@ -231,7 +230,7 @@ def test_a_run_killed_in_the_polish_resumes_exactly(tmp_path):
                          progress=lambda s: stages.append((s.stage, len(reference_problem.calls))))
     mapping_batches = max(n for stage, n in stages if stage == 'map')
     assert len(reference_problem.calls) > mapping_batches + 3     # the polish has batches
-    ck = tmp_path / 'run.npz'
+    ck = tmp_path / 'run.ckpt'
     with pytest.raises(Interrupted):
         optimise(DiesAfter(mapping_batches + 3), 10, levels=1, batch_size=16,
                  checkpoint=str(ck))
