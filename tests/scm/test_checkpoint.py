@@ -58,7 +58,10 @@ def test_another_runs_file_and_other_files_are_refused(tmp_path) -> None:
     _, path, _ = _run(tmp_path)
     with pytest.raises(ConfigError, match='different settings'):
         Checkpoint(path, 'f' * 64).load()
-    for junk in (b'', b'PK\x03\x04 an npz of the first format', path.read_bytes()[:50]):
+    np.savez(tmp_path / 'format1.npz', X=np.zeros((50, 4)), F=np.zeros((50, 4)))
+    with pytest.raises(ConfigError, match='format unknown, this version reads 2'):
+        read(tmp_path / 'format1.npz')             # the npz checkpoints of format 1
+    for junk in (b'', path.read_bytes()[:50]):
         (tmp_path / 'junk').write_bytes(junk)
         with pytest.raises(ConfigError, match='not a readable SCM checkpoint'):
             read(tmp_path / 'junk')
