@@ -216,8 +216,9 @@ def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
     """Simulate one drop from touchdown to Tf and return its time series and objectives.
 
     design = [P0, A0, k2, c2] (None: the values in params). dt_out must be a multiple of the
-    output grid STEP (samples are interpolated between the integrator's steps). A bottomed or diverged drop returns ok=False, NaN objectives and
-    the error; its time series are kept up to the failure (a bottomed drop runs on its stop).
+    output grid STEP (samples are interpolated between the integrator's steps). A bottomed
+    or diverged drop returns ok=False, NaN objectives and the error; its time series are
+    kept up to the failure (a bottomed drop runs on its stop).
     `step` overrides the integrator's steps with one uniform step (and samples on its grid),
     for convergence studies; objectives then differ from evaluate_designs' by the
     discretisation error.

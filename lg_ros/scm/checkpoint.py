@@ -6,10 +6,11 @@ resumed run replays the sequence and every design already in the cache is free.
 The file is a header (format, fingerprint, design and objective counts) and then one
 record per evaluated batch: its rows, the level it ran in, and a CRC-32 of them. Each batch
 appends only its own rows, so a run's checkpoint costs O(designs) to write, not a rewrite of
-the whole cache after every batch (1.3 GB at the paper's resolution). The header and the
-first record are written to a temporary name and renamed, so the file appears with a whole
-batch in it. A run killed while appending leaves a torn last record: reading stops at it,
-so only that batch, the one in flight, is evaluated again, and the next append cuts it off.
+the whole cache after every batch (311 rewrites, about 1 GB, at the paper's resolution).
+The header and the first record are written to a temporary name and renamed, so the file
+appears with a whole batch in it. A run killed while appending leaves a torn last record:
+reading stops at it, so only that batch, the one in flight, is evaluated again, and the
+next append cuts it off.
 """
 from __future__ import annotations
 
