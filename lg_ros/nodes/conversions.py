@@ -1,22 +1,26 @@
 """lg_interfaces messages <-> lg_ros.model results and numpy arrays.
 
-Every time-series message of a drop is built here, so what the simulator publishes and
-what tests compare against `simulate_drop` share one definition.
+Every message of a drop is built here, so what the simulator publishes and what tests
+compare against `simulate_drop` share one definition. What is published in bulk (a batch's
+DropResults, a drop's time series) is serialised straight from the arrays
+(`cdr_records`): building rclpy messages cost about 40 us each, more than the drops.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
-from lg_interfaces.msg import DropResult, GearState, ParetoSet, StrutStress, TireForce
+from lg_interfaces.msg import DropResult, ParetoSet
 
 from lg_ros.model import METRIC_NAMES, TIRE_MODE_NAMES
-from lg_ros.nodes.timeline import time_msg
+from lg_ros.nodes.cdr_records import serialise_rows
+from lg_ros.nodes.timeline import NS, time_msg
 
 N_VARIABLES = 4
 N_OBJECTIVES = 4
 CONDITION_NAMES = ('drop_mass', 'sink_speed', 'lift_factor', 'gas_volume')
+DROP_RESULT = 'lg_interfaces/msg/DropResult'
 MAX_DROP_ID = 2**32 - 1   # DropResult.drop_id is a uint32
 
 
@@ -46,53 +50,74 @@ def drop_result_msg(*, drop_id: int, stamp_ns: int, model: str, tire_model: str,
     return msg
 
 
+def drop_results_cdr(*, drop_ids: Sequence[int], stamp_ns: int, model: str, tire_model: str,
+                     designs: np.ndarray, objectives: np.ndarray,
+                     metrics: Mapping[str, np.ndarray], ok: Sequence[bool],
+                     bottomed: Sequence[bool], errors: Sequence[str],
+                     condition: Mapping[str, float] | None = None,
+                     frame_id: str = '') -> list[bytes]:
+    """One serialised DropResult per row, the same as `conversions.drop_result_msg` would
+    give for each; metrics missing from `metrics` and a missing condition are NaN."""
+    n = len(drop_ids)
+    return serialise_rows(DROP_RESULT, n, {
+        **stamp_columns(np.int64(stamp_ns)), 'drop_id': np.asarray(drop_ids, dtype=np.int64),
+        'design': np.asarray(designs, float).reshape(n, 4),
+        'objectives': np.asarray(objectives, float).reshape(n, 4),
+        **{name: metrics.get(name, math.nan) for name in METRIC_NAMES},
+        'ok': np.asarray(ok, dtype=bool), 'bottomed': np.asarray(bottomed, dtype=bool),
+        **{name: float((condition or {}).get(name, math.nan)) for name in CONDITION_NAMES}},
+        {'header.frame_id': frame_id, 'model': model, 'tire_model': tire_model,
+         'error': list(errors)})
+
+
 def _four(values: Sequence[float]) -> np.ndarray:
     """Exactly four floats; a malformed design is reported as NaNs (its error says why)."""
     array = np.asarray(values, dtype=float).ravel()
     return array if array.size == 4 else np.full(4, math.nan)
 
 
-def series_messages(result, drop_id: int, start_ns: int
-                    ) -> Iterator[tuple[int, GearState, TireForce, StrutStress]]:
-    """(stamp_ns, GearState, TireForce, StrutStress) per output sample of a model DropResult."""
-    t = np.asarray(result.t, dtype=float)
-    n = t.size
-    stamps = start_ns + np.rint(t * 1e9).astype(np.int64)
-    laws = TIRE_MODE_NAMES  # tire_mode and tire_law index it; 0 = not in contact
-    cols = {name: np.asarray(getattr(result, name), dtype=float).tolist() for name in (
+def sample_stamps_ns(result, start_ns: int) -> np.ndarray:
+    """The stamp of every output sample of a drop placed at `start_ns` on the timeline."""
+    return start_ns + np.rint(np.asarray(result.t, dtype=float) * 1e9).astype(np.int64)
+
+
+def stamp_columns(stamps_ns: np.ndarray, prefix: str = 'header.stamp') -> dict[str, np.ndarray]:
+    """builtin_interfaces/Time fields (sec, nanosec) of each stamp, for `serialise_rows`."""
+    sec, nanosec = np.divmod(stamps_ns, NS)
+    return {f'{prefix}.sec': sec, f'{prefix}.nanosec': nanosec}
+
+
+def series_cdr(result, drop_id: int, start_ns: int) -> dict[str, list[bytes]]:
+    """The serialised GearState, TireForce and StrutStress of every output sample of a
+    model DropResult (keys gear_state, tire_force, strut_stress; one entry per sample)."""
+    n = len(result.t)
+    stamp = stamp_columns(sample_stamps_ns(result, start_ns))
+    column = {name: np.asarray(getattr(result, name), dtype=float) for name in (
         'fuselage_displacement', 'fuselage_velocity', 'fuselage_acceleration', 'stroke',
         'stroke_rate', 'tire_deflection', 'tire_deflection_rate', 'tire_force', 'strut_force',
-        'air_force', 'oil_force', 'friction_force', 'avg_stress_rod1', 'avg_stress_rod2')}
-    stop = (np.asarray(result.stop_force, dtype=float)).tolist()
-    nodal_u = np.asarray(result.nodal_displacement, dtype=float).reshape(n, 8)
+        'air_force', 'oil_force', 'friction_force', 'avg_stress_rod1', 'avg_stress_rod2',
+        'stop_force')}
     stress = np.asarray(result.nodal_stress, dtype=float).reshape(n, 8)
-    mode = np.asarray(result.tire_mode).tolist()
-    law = np.asarray(result.tire_law).tolist()
-    model = result.model
-    times = t.tolist()
-    for i in range(n):
-        stamp = time_msg(int(stamps[i]))
-        gear = GearState(drop_id=drop_id, model=model, time_in_drop=times[i],
-                         fuselage_displacement=cols['fuselage_displacement'][i],
-                         fuselage_velocity=cols['fuselage_velocity'][i],
-                         fuselage_acceleration=cols['fuselage_acceleration'][i],
-                         stroke=cols['stroke'][i], stroke_rate=cols['stroke_rate'][i],
-                         nodal_displacement=nodal_u[i])
-        gear.header.stamp = stamp
-        tire = TireForce(drop_id=drop_id, deflection=cols['tire_deflection'][i],
-                         deflection_rate=cols['tire_deflection_rate'][i],
-                         force=cols['tire_force'][i], tire_law=laws[law[i]],
-                         in_contact=mode[i] != 0)
-        tire.header.stamp = stamp
-        strut = StrutStress(drop_id=drop_id, nodal_stress_rod1=stress[i, :4],
-                            nodal_stress_rod2=stress[i, 4:],
-                            mean_stress_rod1=cols['avg_stress_rod1'][i],
-                            mean_stress_rod2=cols['avg_stress_rod2'][i],
-                            strut_force=cols['strut_force'][i], air_force=cols['air_force'][i],
-                            oil_force=cols['oil_force'][i],
-                            friction_force=cols['friction_force'][i], stop_force=stop[i])
-        strut.header.stamp = stamp
-        yield int(stamps[i]), gear, tire, strut
+    law = np.asarray(TIRE_MODE_NAMES, dtype=object)[np.asarray(result.tire_law, dtype=int)]
+    return {
+        'gear_state': serialise_rows('lg_interfaces/msg/GearState', n, {
+            **stamp, 'drop_id': drop_id, 'time_in_drop': result.t,
+            **{name: column[name] for name in ('fuselage_displacement', 'fuselage_velocity',
+                                               'fuselage_acceleration', 'stroke', 'stroke_rate')},
+            'nodal_displacement': np.asarray(result.nodal_displacement, float).reshape(n, 8)},
+            {'model': result.model}),
+        'tire_force': serialise_rows('lg_interfaces/msg/TireForce', n, {
+            **stamp, 'drop_id': drop_id, 'deflection': column['tire_deflection'],
+            'deflection_rate': column['tire_deflection_rate'], 'force': column['tire_force'],
+            'in_contact': np.asarray(result.tire_mode) != 0}, {'tire_law': law.tolist()}),
+        'strut_stress': serialise_rows('lg_interfaces/msg/StrutStress', n, {
+            **stamp, 'drop_id': drop_id, 'nodal_stress_rod1': stress[:, :4],
+            'nodal_stress_rod2': stress[:, 4:], 'mean_stress_rod1': column['avg_stress_rod1'],
+            'mean_stress_rod2': column['avg_stress_rod2'],
+            **{name: column[name] for name in ('strut_force', 'air_force', 'oil_force',
+                                               'friction_force')},
+            'stop_force': column['stop_force']}),
+    }
 
 
 def pareto_msg(designs: np.ndarray, objectives: np.ndarray, scales: Sequence[float],

@@ -38,6 +38,7 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
     ensure_ament_prefix()
     import rclpy
     from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
 
     stop = threading.Event()
     rclpy.init(args=list(sys.argv if args is None else args),
@@ -54,8 +55,11 @@ def run_node(make_node: Callable[[], object], args: Sequence[str] | None = None,
             return 2
         ex = make_executor(executor)
         ex.add_node(node)
+        # Spin in slices of 0.1 s rather than a callback at a time: the recorder takes
+        # tens of thousands of messages a second, and these checks cost as much as one.
+        # (A fresh future each slice: the executor adds a done-callback to it.)
         while not stop.is_set() and rclpy.ok() and not getattr(node, 'finished', False):
-            ex.spin_once(timeout_sec=0.1)
+            ex.spin_until_future_complete(Future(), timeout_sec=0.1)
         if hasattr(node, 'on_shutdown'):
             node.on_shutdown(ex)
         return int(getattr(node, 'exit_code', 0))

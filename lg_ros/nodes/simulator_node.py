@@ -31,15 +31,15 @@ from lg_ros.model import (METRIC_NAMES, MODELS, PARAM_NAMES, STEP, TIRE_MODELS, 
                           evaluate_designs, gear_params_from_dict, load_gear_params,
                           simulate_drop, validate_designs, warm_up)
 from lg_ros.nodes.acked import AckedPublisher
-from lg_ros.nodes.conversions import MAX_DROP_ID, drop_result_msg, series_messages
-from lg_ros.nodes.drop_result_cdr import drop_results_cdr
+from lg_ros.nodes.conversions import (MAX_DROP_ID, drop_result_msg, drop_results_cdr,
+                                      sample_stamps_ns, series_cdr)
 from lg_ros.nodes.diagnostics import ERROR, OK, WARN, Health, NodeDiagnostics, Rate
 from lg_ros.nodes.landing_condition import condition_of, request_gear
 from lg_ros.nodes.parameters import (Param, check, declare, finite_non_negative,
                                      finite_positive, on_set)
 from lg_ros.nodes.qos import SERIES_DEPTH, clock_qos, series_qos, service_qos
 from lg_ros.nodes.runner import run_node
-from lg_ros.nodes.standard_msgs import GearDrawing, wrench_messages
+from lg_ros.nodes.standard_msgs import GearDrawing, wrench_cdr
 from lg_ros.nodes.timeline import Timeline, stamp_to_ns, time_msg
 
 SERIES_TOPICS = {'gear_state': GearState, 'tire_force': TireForce, 'strut_stress': StrutStress}
@@ -346,36 +346,40 @@ class SimulatorNode(Node):
 
     # -- publishing ---------------------------------------------------------------------
     def _publish_series(self, result, drop_id: int, start_ns: int, params) -> None:
-        samples = len(result.t)
+        stamps = sample_stamps_ns(result, start_ns).tolist()
+        samples = len(stamps)
+        streams = [(self.series[name], data) for name, data in
+                   series_cdr(result, drop_id, start_ns).items()]
+        streams += [(self.standard[name], data) for name, data in
+                    wrench_cdr(result, start_ns, self.frame_id).items()]
         markers = -(-samples // self.marker_every) if self.marker_every else 0
+        marker_pub = self.standard['gear_markers']
         for publisher in [*self.series.values(), *self.standard.values()]:
             self._wait_for_readers(publisher)
         for publisher in [*self.series.values(), *self.standard.values()]:
-            publisher.reserve(markers if publisher is self.standard['gear_markers'] else samples)
-        gear_pub, tire_pub, strut_pub = self.series.values()
-        ground_pub, strut_wrench_pub, marker_pub = self.standard.values()
+            publisher.reserve(markers if publisher is marker_pub else samples)
         drawing = GearDrawing(params, self.frame_id)
         nodal_u = np.asarray(result.nodal_displacement, dtype=float)
+        times, tire_force, stroke = (np.asarray(getattr(result, name), dtype=float).tolist()
+                                     for name in ('t', 'tire_force', 'stroke'))
         live = self.live
         pace, clock_every = self.settings.real_time_factor, self.settings.clock_every
         wall_start = time.monotonic()
-        for i, ((stamp_ns, gear, tire, strut), (ground, strut_wrench)) in enumerate(zip(
-                series_messages(result, drop_id, start_ns),
-                wrench_messages(result, start_ns, self.frame_id))):
+        for i, stamp_ns in enumerate(stamps):
             if pace > 0:
                 lag = wall_start + (stamp_ns - start_ns) * 1e-9 / pace - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)
-            sample = [(gear_pub, gear), (tire_pub, tire), (strut_pub, strut),
-                      (ground_pub, ground), (strut_wrench_pub, strut_wrench)]
+            for publisher, data in streams:
+                publisher.publish(data[i])
+                if live is not None and live.wanted(publisher.topic):
+                    live.log(publisher.topic, data[i], stamp_ns)
             if self.marker_every and i % self.marker_every == 0:
-                sample.append((marker_pub, drawing.markers(
-                    drop_id, gear.time_in_drop, nodal_u[i], tire.force, gear.stroke,
-                    gear.header.stamp)))
-            for publisher, msg in sample:
-                publisher.publish(msg)
+                msg = drawing.markers(drop_id, times[i], nodal_u[i], tire_force[i], stroke[i],
+                                      time_msg(stamp_ns))
+                marker_pub.publish(msg)
                 if live is not None:
-                    live.log_message(publisher.topic, msg, stamp_ns)
+                    live.log_message(marker_pub.topic, msg, stamp_ns)
             if i % clock_every == 0:
                 self._tick(stamp_ns)
 

@@ -17,14 +17,14 @@ top of rod 1. The rods' axial deformation (micrometres) is drawn but not visible
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 
 import numpy as np
-from geometry_msgs.msg import Point, Quaternion, WrenchStamped
+from geometry_msgs.msg import Point, Quaternion
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from lg_ros.nodes.timeline import time_msg
+from lg_ros.nodes.cdr_records import serialise_rows
+from lg_ros.nodes.conversions import sample_stamps_ns, stamp_columns
 
 FORCE_SCALE = 1e-5          # [m/N] arrow length per newton: 1 m per 100 kN
 WHEEL_WIDTH = 0.25          # [m] drawn tire width
@@ -36,23 +36,15 @@ GROUND, WHEEL, ROD2, STRUT, ROD1, FUSELAGE, FORCE_ARROW, LABEL = range(8)
 _AXLE_ALONG_Y = Quaternion(x=math.sqrt(0.5), y=0.0, z=0.0, w=math.sqrt(0.5))
 
 
-def wrench_msg(force_z: float, stamp, frame_id: str) -> WrenchStamped:
-    msg = WrenchStamped()   # then set: twice as fast as nested constructors (10^4 per drop)
-    msg.header.stamp = stamp
-    msg.header.frame_id = frame_id
-    msg.wrench.force.z = float(force_z)
-    return msg
-
-
-def wrench_messages(result, start_ns: int, frame_id: str
-                    ) -> Iterator[tuple[WrenchStamped, WrenchStamped]]:
-    """(ground reaction, strut force) per output sample, stamped like the lg_interfaces ones."""
-    stamps = start_ns + np.rint(np.asarray(result.t, dtype=float) * 1e9).astype(np.int64)
-    tire = np.asarray(result.tire_force, dtype=float).tolist()
-    strut = np.asarray(result.strut_force, dtype=float).tolist()
-    for i, stamp_ns in enumerate(stamps.tolist()):
-        stamp = time_msg(stamp_ns)
-        yield wrench_msg(tire[i], stamp, frame_id), wrench_msg(strut[i], stamp, frame_id)
+def wrench_cdr(result, start_ns: int, frame_id: str) -> dict[str, list[bytes]]:
+    """The serialised ground reaction and strut force (WrenchStamped, keys ground_reaction
+    and strut_wrench) of every output sample, stamped like the lg_interfaces ones."""
+    n = len(result.t)
+    stamp = stamp_columns(sample_stamps_ns(result, start_ns))
+    return {topic: serialise_rows('geometry_msgs/msg/WrenchStamped', n, {
+        **stamp, 'wrench.force.z': np.asarray(getattr(result, force), dtype=float)},
+        {'header.frame_id': frame_id})
+        for topic, force in (('ground_reaction', 'tire_force'), ('strut_wrench', 'strut_force'))}
 
 
 def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
