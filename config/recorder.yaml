@@ -12,3 +12,4 @@
     flush_interval: 1.0         # [s] a SIGKILL loses at most this much
     drain_idle: 0.5             # [s] on stop, drain until quiet this long
     drain_timeout: 30.0         # [s] ... at most
+    nice: 10                    # CPU niceness added to all its threads: simulators beside it keep their cores

@@ -11,6 +11,7 @@ health (messages/s, messages not yet flushed, last error) goes to /diagnostics.
 from __future__ import annotations
 
 import importlib
+import os
 import re
 import struct
 import time
@@ -68,6 +69,25 @@ def stamp_offset(store, msgtype: str) -> int | None:
     return None
 
 
+def lower_priority(increment: int) -> None:
+    """Add `increment` to the niceness of every thread of this process (DDS started its
+    threads before any parameter could be read; threads started later inherit it).
+
+    Everything the recorder takes waits for it in reliable KEEP_ALL queues, so it can lag
+    behind without losing a message. A simulator beside it cannot: its batch runs on every
+    core, and a core taken by the recorder for a moment holds up the whole batch. Lower
+    priority lets the recorder catch up in the gaps instead (the optimiser's turn).
+    """
+    if increment <= 0:
+        return
+    for task in Path('/proc/self/task').iterdir():
+        tid = int(task.name)
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + increment)
+        except (OSError, ProcessLookupError):   # a thread that has just ended
+            pass
+
+
 def _sequence_is_empty(data: bytes) -> bool:
     return int.from_bytes(data[4:8], 'little' if data[1] & 1 else 'big') == 0
 
@@ -85,6 +105,8 @@ PARAMS = [
     Param('drain_idle', 0.5, '[s] on stop: drain until quiet this long'),
     Param('drain_timeout', 30.0, '[s] on stop: drain at most this long'),
     Param('min_free_mb', 100.0, '[MiB] less free disk: refuse to start, or stop'),
+    Param('nice', 10, 'CPU niceness added to the whole process; 0 = as started',
+          read_only=True),
 ]
 
 
@@ -116,6 +138,8 @@ class RecorderNode(Node):
         super().__init__('recorder', namespace='/landing_gear', context=context)
         values = declare(self, PARAMS)
         self.settings = RecorderSettings.from_parameters(values)
+        check(values, [('nice', lambda v: 0 <= v <= 19, 'an increment from 0 to 19')])
+        lower_priority(int(values['nice']))
         self.run_name = values['run_name'] or default_run_name()
         self.path = Path(values['output_dir'] or Path(values['bags_dir']) / self.run_name)
         self.patterns = [topic_pattern(t, self.get_namespace()) for t in values['topics']]

@@ -1,7 +1,8 @@
 """recorder_node: a SIGINT mid-drop leaves a bag both readers open; an existing bag
-directory is refused before anything is recorded."""
+directory is refused before anything is recorded; its threads run at its nice level."""
 from __future__ import annotations
 
+import os
 import threading
 import time
 from pathlib import Path
@@ -89,3 +90,29 @@ def test_bag_path_from_run_name(start_node, tmp_path, name):
     (bag,) = bags.iterdir()
     assert bag.name == name if name else bag.name.startswith('run-')
     assert set(open_with_both_readers(bag)) <= {'/diagnostics'}   # its own reports at most
+
+
+@pytest.mark.parametrize('nice', [None, 0, 4])
+def test_the_recorder_runs_every_thread_at_its_nice_level(start_node, tmp_path, nice):
+    """Default 10: every thread, DDS's included (started before parameters are read)."""
+    args = ['-p', f'output_dir:={tmp_path / "bag"}'] + ([] if nice is None else
+                                                         ['-p', f'nice:={nice}'])
+    recorder = start_node('recorder_node', *args)
+    deadline = time.monotonic() + 60
+    while not (tmp_path / 'bag').exists():
+        assert time.monotonic() < deadline, recorder.output()
+        time.sleep(0.05)
+    base = os.getpriority(os.PRIO_PROCESS, 0)
+    tasks = list(Path(f'/proc/{recorder.pid}/task').iterdir())
+    assert len(tasks) > 3                   # the DDS threads are there
+    assert {os.getpriority(os.PRIO_PROCESS, int(t.name)) for t in tasks} == {
+        min(19, base + (10 if nice is None else nice))}
+    assert recorder.stop() == 0
+
+
+def test_a_bad_nice_level_is_refused(start_node, tmp_path):
+    recorder = start_node('recorder_node', '-p', f'output_dir:={tmp_path / "bag"}',
+                          '-p', 'nice:=25')
+    assert recorder.popen.wait(timeout=60) == 2
+    assert 'nice' in recorder.output() and 'from 0 to 19' in recorder.output()
+    assert not (tmp_path / 'bag').exists()
