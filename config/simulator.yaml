@@ -9,7 +9,7 @@
     tire_model: hybrid          # default of requests that leave tire_model empty
     drop_gap: 1.0               # [s] simulated time between consecutive drops
     publish_clock: true         # /clock along the run's timeline
-    clock_period: 0.01          # [s] /clock spacing during a published drop
+    clock_period: 0.05          # [s] /clock spacing during a published drop (20 Hz of sim time: every node on sim time takes each one)
     queue_depth: 20000          # [messages] reliable history per topic (4 drops)
     ack_timeout: 60.0           # [s] wait for readers to acknowledge a backlog
     min_subscribers: 0          # readers (a recorder) to wait for before publishing

@@ -64,7 +64,7 @@ def _parameters() -> list[Param]:
         Param('tire_model', 'hybrid', 'default when a request leaves it empty'),
         Param('drop_gap', 1.0, '[s] simulated time between published drops', read_only=True),
         Param('publish_clock', True, 'publish /clock along the timeline', read_only=True),
-        Param('clock_period', 0.01, '[s] /clock spacing during a published drop'),
+        Param('clock_period', 0.05, '[s] /clock spacing during a published drop'),
         Param('queue_depth', SERIES_DEPTH, '[messages] history of each reliable topic',
               read_only=True),
         Param('ack_timeout', 60.0, '[s] wait for readers to acknowledge a backlog'),

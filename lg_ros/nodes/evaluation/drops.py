@@ -13,6 +13,7 @@ re-sent under the same drop id once a simulator answers. Meanwhile the status sa
 """
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Callable
 
@@ -81,6 +82,8 @@ class DropPublisher:
         """None once answered; else why the request is lost."""
         sent = time.monotonic()
         deadline, suspected, answered_ping = sent + allowed, False, None
+        answered = threading.Event()
+        future.add_done_callback(lambda _: answered.set())
         while not (future.done() and future.result() is not None):
             now = time.monotonic()
             if self._cancelled():
@@ -104,5 +107,10 @@ class DropPublisher:
                 if answered_ping is not None and now - answered_ping > allowed:
                     return (f'got no answer in {now - sent:.0f} s, though the simulator '
                             'answers pings')
-            time.sleep(0.01)
+            # Woken by the answer at once; the checks above run at 10 Hz meanwhile (at
+            # 100 Hz they took a tenth of a core from the drop being published).
+            if future.done():   # done without a response: the checks above decide
+                time.sleep(0.1)
+            else:
+                answered.wait(0.1)
         return None
