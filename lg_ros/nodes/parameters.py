@@ -30,12 +30,22 @@ class Param:
 
 
 def declare(node, params: Sequence[Param]) -> dict[str, Any]:
-    """Declare `params` on `node`; return their values (defaults or overrides)."""
-    node.declare_parameters('', [
-        (p.name, p.default, ParameterDescriptor(
-            description=p.description + (' (read-only: fixed at start-up)' if p.read_only else ''),
-            read_only=p.read_only, dynamic_typing=p.dynamic_typing))
-        for p in params])
+    """Declare `params` on `node`; return their values (defaults or overrides).
+
+    A start-up override of the wrong type (`-p nice:=3.5` for an integer) is a ConfigError
+    naming the parameter, not rclpy's traceback."""
+    from rclpy.exceptions import InvalidParameterTypeException
+    for p in params:
+        try:
+            node.declare_parameter(p.name, p.default, ParameterDescriptor(
+                description=p.description + (' (read-only: fixed at start-up)'
+                                             if p.read_only else ''),
+                read_only=p.read_only, dynamic_typing=p.dynamic_typing))
+        except InvalidParameterTypeException as exc:
+            hint = ' (write a number with a decimal point, e.g. 1.0)' \
+                if isinstance(p.default, float) else ''
+            raise ConfigError(f'parameter {p.name}: {str(exc).rsplit(":", 1)[0]}'
+                              f'{hint}') from None
     return {p.name: node.get_parameter(p.name).value for p in params}
 
 

@@ -3,12 +3,15 @@
 Each node runs as its own process; this process calls its `~/set_parameters` service
 (rcl_interfaces/srv/SetParameters) over DDS, as ros2cli does. A runtime parameter that is
 accepted changes what the node does from then on; a read-only one is refused with a
-reason, and so is a value the node cannot use, which then changes nothing.
+reason, and so is a value the node cannot use, which then changes nothing. A start-up
+override of the wrong type is a one-line error and exit code 2.
 """
 from __future__ import annotations
 
 import re
 import time
+
+import pytest
 
 NS = '/param_test'
 
@@ -172,3 +175,19 @@ def test_recorder_parameters(start_node, ros, tmp_path) -> None:
     with AnyReader([bag]) as reader:
         probe = [c for c in reader.connections if c.topic == f'{NS}/probe']
         assert probe and sum(1 for _ in reader.messages(connections=probe)) > 0
+
+
+@pytest.mark.parametrize('node,override,wanted', [
+    ('simulator_node', 'publish_rate_hz:=1000', "'INTEGER', expecting type 'DOUBLE'"),
+    ('optimiser_node', 'request_size:=64.0', "'DOUBLE', expecting type 'INTEGER'"),
+    ('recorder_node', 'include_hidden:=maybe', "'STRING', expecting type 'BOOL'"),
+])
+def test_a_mistyped_start_up_override_is_one_line_and_exit_2(start_node, tmp_path, node,
+                                                              override, wanted) -> None:
+    proc = start_node(node, '-r', f'__ns:={NS}', '-p', override,
+                      '-p', f'output_dir:={tmp_path / "bag"}')
+    assert proc.popen.wait(timeout=120) == 2
+    out = proc.output()
+    assert f'{node}: error: parameter {override.split(":=")[0]}: ' in out and wanted in out
+    assert 'Traceback' not in out, out
+    assert not (tmp_path / 'bag').exists()
