@@ -56,7 +56,7 @@ def drop_results_cdr(*, drop_ids: Sequence[int], stamp_ns: int, model: str, tire
                      bottomed: Sequence[bool], errors: Sequence[str],
                      condition: Mapping[str, float] | None = None,
                      frame_id: str = '') -> list[bytes]:
-    """One serialised DropResult per row, the same as `conversions.drop_result_msg` would
+    """One serialised DropResult per row, the same as `drop_result_msg` would
     give for each; metrics missing from `metrics` and a missing condition are NaN."""
     n = len(drop_ids)
     return serialise_rows(DROP_RESULT, n, {

@@ -84,7 +84,7 @@ def lower_priority(increment: int) -> None:
         tid = int(task.name)
         try:
             os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + increment)
-        except (OSError, ProcessLookupError):   # a thread that has just ended
+        except OSError:   # a thread that has just ended (ProcessLookupError)
             pass
 
 
