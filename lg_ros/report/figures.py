@@ -111,7 +111,14 @@ def pareto_matrix(key: str, objectives: np.ndarray, highlight: np.ndarray | None
                 bins = np.linspace(*_span(objectives[:, i]), 21)
                 ax.hist(objectives[:, i], bins=bins, color='0.75', label='Pareto front')
                 if highlight is not None:
-                    ax.hist(objectives[shown, i], bins=bins, color='tab:blue', label='knee set')
+                    # A handful of knee points beside thousands: on the front's count axis
+                    # their bars are a pixel high, so they get a count axis of their own,
+                    # on which the tallest reaches half way up.
+                    knee_ax = ax.twinx()
+                    counts, _, _ = knee_ax.hist(objectives[shown, i], bins=bins,
+                                                color='tab:blue', label='knee set')
+                    knee_ax.set_ylim(0, 2 * max(counts.max(), 1))
+                    knee_ax.set_yticks([])
                 ax.set_yticks([])     # counts: the shape matters, not the numbers
             else:
                 if highlight is not None:
