@@ -110,6 +110,9 @@ def main() -> None:
         print(f'  steps per drop              {steps.mean():10.0f} mean, {steps.max():.0f} max'
               f' (plus {(trials - steps).mean():.0f} rejected or locating trials)')
         print(f'  Newton iterations per step  {newton:10.2f}  (both stages together)')
+        refined = m[:, core.M_REFINED]
+        print(f'  integrated again for t_b    {(refined > 0).mean() * 100:10.1f} % of the drops '
+              f'({(refined > 1).mean() * 100:.1f} % twice; included above)')
         print(f'  Radau reference, {len(refs)} drops  {ref_cpu.mean():10.2f} s CPU per drop '
               f'(spread {ref_cpu.min():.2f}-{ref_cpu.max():.2f} s) {ref_load}')
         print(f'  ratio, CPU per drop         {ref_cpu.mean() / (cpu / count):10.0f}x         '

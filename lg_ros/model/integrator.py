@@ -18,6 +18,12 @@ switch, and peaks include the forces just before and just after it.
 Outputs (the fuselage displacement every dt_out for t_b, and the recorded time series of
 simulate_drop) are cubic Hermite interpolants of the steps, so steps need not land on the
 output grid. F1, the efficiency and the peaks come from the steps themselves (MODEL.md §6).
+
+t_b is the one objective that a drift of u0 far below the step tolerance can move by half a
+swing: where a late swing peaks right at the band edge (MODEL.md §6). After the drop, the
+peaks that decide t_b are compared with the drift the steps may have added up; where one is
+too near the edge to tell, the drop is integrated again under a tighter displacement
+tolerance (refine_settling). The refinements run after the whole batch's first pass.
 """
 from __future__ import annotations
 
@@ -43,7 +49,8 @@ OK, BOTTOMED, NONFINITE, NEWTON_FAILED, DIVERGED = 0, 1, 2, 3, 4   # drop status
 M_F1, M_EFFICIENCY, M_F3, M_SETTLING, M_PEAK_TIRE, M_PEAK_STRUT, M_MAX_STROKE = 0, 1, 2, 3, 4, 5, 6
 M_PEAK_ACC, M_FINAL_U0, M_LAW_SWITCHES, M_EVENTS, M_NEWTON_MAX, M_FAIL_TIME = 7, 8, 9, 10, 11, 12
 M_NEWTON_TOTAL, M_STEPS, M_REJECTED, M_TRIALS = 13, 14, 15, 16
-N_METRICS = 17
+M_DRIFT, M_SETTLING_MARGIN, M_REFINED = 17, 18, 19
+N_METRICS = 20
 
 # recorded columns (then u, v, a with n columns each)
 R_T, R_FS, R_FA, R_FL, R_FF, R_FT, R_S, R_SD, R_D, R_DD, R_MODE, R_LAW = range(12)
@@ -56,6 +63,17 @@ DIVERGED_DISPLACEMENT = 100.0   # m: a state this far from touchdown is a diverg
 ERROR_ORDER = 3            # the local error grows as h^3
 SAFETY = 0.5               # the next step aims at this fraction of the tolerance
 MAX_CLIMB = 6              # rungs the next step may climb at once
+# t_b refinement (drop_one): the drop is integrated again, the displacement tolerance
+# REFINE_FACTOR times tighter, at most MAX_REFINEMENTS times, while a deviation peak that
+# would move t_b by more than SETTLING_JUMP (s) if it crossed the band edge lies nearer that
+# edge than SETTLING_SAFETY times the drift. The drift, the sum of the accepted steps' local
+# errors on u0, overestimates the global error of u0 about threefold (median, 450 drops
+# against 1e-10 m tolerance runs), with a wide spread: 0.1 refines 2-4 % of the drops, 0.3
+# would refine 8 % and slow the paper-resolution SCM from about 45 s to 63 s.
+SETTLING_SAFETY = 0.1
+SETTLING_JUMP = 0.005
+REFINE_FACTOR = 0.1
+MAX_REFINEMENTS = 2
 
 # Slots of the gear tuple (design-independent arrays, built once per gear and model from
 # lg_ros.model.structure.ModalForm): the modal array (bathe.N_MODE_ROWS, n), the mode
@@ -83,11 +101,12 @@ def ladder_coefficients(modal, steps):
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _step_end(modal, x, h, tol_disp, tol_vel):
-    """The local error of a step against the tolerances, and _observe of its end, in one
-    call. The error is Bathe's end minus the trapezoidal end from the same accelerations,
-    on s, d, u0 (displacements) and their rates."""
+    """The local error of a step against the tolerances, _observe of its end, and the
+    fuselage displacement's own local error (m), in one call. The error is Bathe's end minus
+    the trapezoidal end from the same accelerations, on s, d, u0 (displacements) and their
+    rates."""
     n = x.shape[1]
-    disp = rate = 0.0
+    disp = rate = fuselage = 0.0
     for r in (MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE):
         eu = ev = 0.0
         for i in range(n):
@@ -97,7 +116,9 @@ def _step_end(modal, x, h, tol_disp, tol_vel):
             ev += modal[r, i] * (x[X_QD1, i] - x[X_QD, i] - 0.5 * h * mean_acc)
         disp = max(disp, abs(eu))
         rate = max(rate, abs(ev))
-    return max(disp / tol_disp, rate / tol_vel), _observe(modal, x, X_Q1)
+        if r == MODE_FUSELAGE:
+            fuselage = abs(eu)
+    return max(disp / tol_disp, rate / tol_vel), _observe(modal, x, X_Q1), fuselage
 
 
 @njit(cache=True, error_model='numpy')
@@ -289,8 +310,103 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     parameters (laws.N_PARAMS,). Steps come from the gear's ladder under the error
     tolerances tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The
     fuselage displacement is sampled every dt_out for t_b; rec_every > 0 also records every
-    rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal).
+    rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal). A drop whose t_b is
+    undecided at its tolerances is integrated again under tighter ones (refine_settling).
     """
+    u0_hist = np.empty(int(round(tf / dt_out)) + 1)
+    status = first_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                        stop_on_bottom, rec_every, rec, metrics, u0_hist)
+    return refine_settling(status, gear, u_init, params, tire_model, tf, dt_out, tol_disp,
+                           tol_vel, stop_on_bottom, rec_every, rec, metrics, u0_hist)
+
+
+@njit(cache=True, error_model='numpy')
+def first_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+               stop_on_bottom, rec_every, rec, metrics, u0_hist):
+    """_integrate under the given tolerances, then the settling margin for refine_settling."""
+    status = _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                        stop_on_bottom, rec_every, rec, metrics, u0_hist)
+    metrics[M_REFINED] = 0.0
+    metrics[M_SETTLING_MARGIN] = settling_margin(
+        u0_hist, params[I_BAND], int(round(SETTLING_JUMP / dt_out))) if status == OK else np.inf
+    return status
+
+
+@njit(cache=True, error_model='numpy')
+def needs_refining(status, metrics):
+    """t_b is undecided: a peak that decides it is within SETTLING_SAFETY drifts of the band."""
+    return (status == OK and metrics[M_REFINED] < MAX_REFINEMENTS
+            and metrics[M_SETTLING_MARGIN] < SETTLING_SAFETY * metrics[M_DRIFT])
+
+
+@njit(cache=True, error_model='numpy')
+def refine_settling(status, gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                    stop_on_bottom, rec_every, rec, metrics, u0_hist):
+    """refine_once while t_b is undecided (needs_refining)."""
+    while needs_refining(status, metrics):
+        status = refine_once(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                             stop_on_bottom, rec_every, rec, metrics, u0_hist)
+    return status
+
+
+@njit(cache=True, error_model='numpy')
+def refine_once(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                stop_on_bottom, rec_every, rec, metrics, u0_hist):
+    """Integrate the drop again, the displacement tolerance REFINE_FACTOR times tighter than
+    in the pass before. t_b jumps by half a swing where a late swing peaks at the band edge,
+    so there a drift of u0 far below the step tolerance decides it; elsewhere the first
+    pass stands. The rate tolerance stays: t_b depends on displacements. The step counts
+    add up over the passes."""
+    level = metrics[M_REFINED] + 1.0
+    counts = (metrics[M_NEWTON_TOTAL], metrics[M_STEPS], metrics[M_REJECTED],
+              metrics[M_TRIALS])
+    status = first_pass(gear, u_init, params, tire_model, tf, dt_out,
+                        tol_disp * REFINE_FACTOR ** level, tol_vel, stop_on_bottom, rec_every,
+                        rec, metrics, u0_hist)
+    metrics[M_REFINED] = level
+    metrics[M_NEWTON_TOTAL] += counts[0]
+    metrics[M_STEPS] += counts[1]
+    metrics[M_REJECTED] += counts[2]
+    metrics[M_TRIALS] += counts[3]
+    return status
+
+
+@njit(cache=True, error_model='numpy')
+def settling_margin(u0, band_fraction, min_jump):
+    """How far (m) from the band edge the deviation peaks lie that would move t_b by more
+    than min_jump samples if they crossed it: each local maximum inside the band after t_b
+    (t_b would move to it) and the highest sample of the last excursion out of the band
+    (t_b would move back to the excursion before). inf if there is none."""
+    last = u0.shape[0] - 1
+    final = u0[last]
+    band = band_fraction * abs(final)
+    k = last - 1
+    while k >= 0 and abs(u0[k] - final) <= band:
+        k -= 1
+    margin = np.inf
+    for i in range(max(k + 2, 1) + min_jump, last):
+        dev = abs(u0[i] - final)
+        if dev > abs(u0[i - 1] - final) and dev >= abs(u0[i + 1] - final):
+            margin = min(margin, band - dev)
+    if k < 0:
+        return margin
+    end = k
+    peak = 0.0
+    while k >= 0 and abs(u0[k] - final) > band:
+        peak = max(peak, abs(u0[k] - final))
+        k -= 1
+    while k >= 0 and abs(u0[k] - final) <= band:
+        k -= 1
+    if end - k > min_jump:
+        margin = min(margin, peak - band)
+    return margin
+
+
+@njit(cache=True, error_model='numpy')
+def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+               stop_on_bottom, rec_every, rec, metrics, u0_hist):
+    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist; the
+    metrics include the drift, the sum of the accepted steps' local errors on u0."""
     modal, shapes, to_modal, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_TO_MODAL], \
         gear[G_LADDER_H]
     coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
@@ -303,8 +419,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     x[X_Q] = to_modal @ u_init
     x[X_QD] = to_modal @ np.full(n, p[I_SINK])
     work = np.empty(6 * n)
-    n_out = int(round(tf / dt_out))
-    u0_hist = np.empty(n_out + 1)
+    n_out = u0_hist.shape[0] - 1
     for i in range(N_METRICS):
         metrics[i] = np.nan
     scale = p[I_PRELOAD] + 1.0
@@ -331,6 +446,8 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     acc[_A_PEAK_FS] = -np.inf
     _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft))
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
+    drift = 0.0
+    fuselage_error = 0.0
     status = OK
     u0_hist[0] = u0
     if rec_every > 0:
@@ -365,7 +482,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
         if it < 0:
             status = NEWTON_FAILED
             break
-        ratio, end = _step_end(modal, x, h, tol_disp, tol_vel)
+        ratio, end, fuselage_error = _step_end(modal, x, h, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
             rung = _next_rung(rung, ratio, rungs, rung_growth)
             rejected += 1
@@ -410,6 +527,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
                     _stress1(stress_misc, end[7], fs_end, ft_end))
             fs_rate = (fs_end - fs) / h
             ft_rate = (ft_end - ft) / h
+            drift += fuselage_error
             for i in range(n):
                 x[X_Q, i] = x[X_Q1, i]
                 x[X_QD, i] = x[X_QD1, i]
@@ -460,6 +578,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
 
     _finish_metrics(metrics, acc, (law_switches, events, newton_max, newton_total, steps,
                                    rejected, trials))
+    metrics[M_DRIFT] = drift
     if status == OK and bottomed:
         status = BOTTOMED
     if status != OK:
@@ -472,8 +591,22 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
 @njit(cache=True, error_model='numpy', parallel=True)
 def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, metrics, status):
-    """drop_one for every row of params (B, N_PARAMS) and u_inits (B, n), in parallel."""
+    """drop_one for every row of params (B, N_PARAMS) and u_inits (B, n), in parallel.
+
+    The refinements run as passes of their own after the first, so that the few drops
+    integrated again (each several times the work of a first pass) are shared out between
+    the threads rather than left to the thread whose block they fell in."""
     no_record = np.empty((0, 0))
+    n_out = int(round(tf / dt_out)) + 1
     for b in prange(params.shape[0]):
-        status[b] = drop_one(gear, u_inits[b], params[b], tire_model, tf, dt_out, tol_disp,
-                             tol_vel, stop_on_bottom, 0, no_record, metrics[b])
+        status[b] = first_pass(gear, u_inits[b], params[b], tire_model, tf, dt_out, tol_disp,
+                               tol_vel, stop_on_bottom, 0, no_record, metrics[b],
+                               np.empty(n_out))
+    for _ in range(MAX_REFINEMENTS):
+        again = np.array([b for b in range(params.shape[0])
+                          if needs_refining(status[b], metrics[b])], dtype=np.int64)
+        for j in prange(again.shape[0]):
+            b = again[j]
+            status[b] = refine_once(gear, u_inits[b], params[b], tire_model, tf, dt_out,
+                                    tol_disp, tol_vel, stop_on_bottom, 0, no_record,
+                                    metrics[b], np.empty(n_out))
