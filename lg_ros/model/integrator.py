@@ -323,12 +323,15 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
 @njit(cache=True, error_model='numpy')
 def first_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, rec_every, rec, metrics, u0_hist):
-    """_integrate under the given tolerances, then the settling margin for refine_settling."""
+    """_integrate under the given tolerances, then the settling margin for refine_settling
+    (inf on a ladder of one rung: there the tolerances do not choose the steps)."""
     status = _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                         stop_on_bottom, rec_every, rec, metrics, u0_hist)
     metrics[M_REFINED] = 0.0
-    metrics[M_SETTLING_MARGIN] = settling_margin(
-        u0_hist, params[I_BAND], int(round(SETTLING_JUMP / dt_out))) if status == OK else np.inf
+    metrics[M_SETTLING_MARGIN] = np.inf
+    if status == OK and gear[G_LADDER_H].shape[0] > 1:
+        metrics[M_SETTLING_MARGIN] = settling_margin(u0_hist, params[I_BAND],
+                                                     int(round(SETTLING_JUMP / dt_out)))
     return status
 
 
