@@ -40,6 +40,7 @@ from lg_ros.model.events import (EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_STR
                                  strut_regime, track_episode)
 from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, STRUT_BOTTOM_STOP,
                                parameter_tuple, strut_law, strut_parts, tire_law)
+from lg_ros.model.settling import settling_margin, settling_time
 
 __all__ = ['TIRE_LINEAR', 'TIRE_HERTZ', 'TIRE_HYBRID']
 
@@ -173,21 +174,6 @@ def _accept(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new, ft_new, sig1):
     acc[_A_WORK] += 0.5 * (max(fs_old, 0.0) + max(fs_new, 0.0)) * (max(s_new, 0.0)
                                                                    - max(s_old, 0.0))
     _visit(acc, s_new, fs_new, ft_new, a0_new, sig1)
-
-
-@njit(cache=True, error_model='numpy')
-def settling_time(u0, dt, band_fraction):
-    """First time after which u0 stays within band*|u0(Tf)| of u0(Tf); crossing interpolated."""
-    last = u0.shape[0] - 1
-    final = u0[last]
-    band = band_fraction * abs(final)
-    for i in range(last - 1, -1, -1):
-        dev = abs(u0[i] - final)
-        if dev > band:
-            dev_next = abs(u0[i + 1] - final)
-            theta = (dev - band) / (dev - dev_next) if dev > dev_next else 1.0
-            return (i + theta) * dt
-    return 0.0
 
 
 @njit(cache=True, error_model='numpy')
@@ -372,37 +358,6 @@ def refine_once(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     metrics[M_REJECTED] += counts[2]
     metrics[M_TRIALS] += counts[3]
     return status
-
-
-@njit(cache=True, error_model='numpy')
-def settling_margin(u0, band_fraction, min_jump):
-    """How far (m) from the band edge the deviation peaks lie that would move t_b by more
-    than min_jump samples if they crossed it: each local maximum inside the band after t_b
-    (t_b would move to it) and the highest sample of the last excursion out of the band
-    (t_b would move back to the excursion before). inf if there is none."""
-    last = u0.shape[0] - 1
-    final = u0[last]
-    band = band_fraction * abs(final)
-    k = last - 1
-    while k >= 0 and abs(u0[k] - final) <= band:
-        k -= 1
-    margin = np.inf
-    for i in range(max(k + 2, 1) + min_jump, last):
-        dev = abs(u0[i] - final)
-        if dev > abs(u0[i - 1] - final) and dev >= abs(u0[i + 1] - final):
-            margin = min(margin, band - dev)
-    if k < 0:
-        return margin
-    end = k
-    peak = 0.0
-    while k >= 0 and abs(u0[k] - final) > band:
-        peak = max(peak, abs(u0[k] - final))
-        k -= 1
-    while k >= 0 and abs(u0[k] - final) <= band:
-        k -= 1
-    if end - k > min_jump:
-        margin = min(margin, peak - band)
-    return margin
 
 
 @njit(cache=True, error_model='numpy')

@@ -8,6 +8,7 @@ import numpy as np
 
 from lg_ros.model import drop as drop_api
 from lg_ros.model import evaluate_designs, integrator, simulate_drop
+from lg_ros.model.settling import settling_margin
 
 from support.accuracy_cases import GUARD, REFERENCE_RTOL, random_designs
 from support.radau_reference import reference_drop
@@ -28,20 +29,20 @@ def _drop(*bumps: tuple[float, float]) -> np.ndarray:
 
 
 def test_a_late_peak_just_inside_the_band_is_the_margin() -> None:
-    margin = integrator.settling_margin(_drop((0.0195, 3.0)), BAND, JUMP)
+    margin = settling_margin(_drop((0.0195, 3.0)), BAND, JUMP)
     assert math.isclose(margin, 0.0005, rel_tol=1e-3)
 
 
 def test_a_last_excursion_just_outside_the_band_is_the_margin() -> None:
-    margin = integrator.settling_margin(_drop((0.0203, 3.0)), BAND, JUMP)
+    margin = settling_margin(_drop((0.0203, 3.0)), BAND, JUMP)
     assert math.isclose(margin, 0.0003, rel_tol=1e-3)
 
 
 def test_a_clear_settling_has_a_wide_margin() -> None:
     # t_b at 1 s, the later bump well inside: the bump's distance, not the 0.05 excursion's
-    assert math.isclose(integrator.settling_margin(_drop((0.01, 3.0)), BAND, JUMP), 0.01,
+    assert math.isclose(settling_margin(_drop((0.01, 3.0)), BAND, JUMP), 0.01,
                         rel_tol=1e-3)
-    assert integrator.settling_margin(np.ones(5001), BAND, JUMP) == math.inf
+    assert settling_margin(np.ones(5001), BAND, JUMP) == math.inf
 
 
 def test_peaks_that_would_move_t_b_a_few_samples_do_not_count() -> None:
@@ -50,8 +51,8 @@ def test_peaks_that_would_move_t_b_a_few_samples_do_not_count() -> None:
     u0 = _drop()
     u0[1003] = 1.0 + 0.0199
     u0[1002] = u0[1004] = 1.0 + 0.019
-    assert math.isclose(integrator.settling_margin(u0, BAND, JUMP), 0.03, rel_tol=1e-6)
-    assert math.isclose(integrator.settling_margin(u0, BAND, 0), 0.0001, rel_tol=1e-6)
+    assert math.isclose(settling_margin(u0, BAND, JUMP), 0.03, rel_tol=1e-6)
+    assert math.isclose(settling_margin(u0, BAND, 0), 0.0001, rel_tol=1e-6)
 
 
 def test_an_undecided_settling_time_is_refined_to_the_reference(baseline) -> None:
