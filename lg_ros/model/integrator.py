@@ -300,17 +300,18 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     undecided at its tolerances is integrated again under tighter ones (refine_settling).
     """
     u0_hist = np.empty(int(round(tf / dt_out)) + 1)
-    status = first_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
-                        stop_on_bottom, rec_every, rec, metrics, u0_hist)
+    status = integrate_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                            stop_on_bottom, rec_every, rec, metrics, u0_hist)
     return refine_settling(status, gear, u_init, params, tire_model, tf, dt_out, tol_disp,
                            tol_vel, stop_on_bottom, rec_every, rec, metrics, u0_hist)
 
 
 @njit(cache=True, error_model='numpy')
-def first_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
-               stop_on_bottom, rec_every, rec, metrics, u0_hist):
-    """_integrate under the given tolerances, then the settling margin for refine_settling
-    (inf on a ladder of one rung: there the tolerances do not choose the steps)."""
+def integrate_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+                   stop_on_bottom, rec_every, rec, metrics, u0_hist):
+    """One pass over the drop: _integrate under the given tolerances, then the settling
+    margin for needs_refining (inf on a ladder of one rung: there the tolerances do not
+    choose the steps)."""
     status = _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                         stop_on_bottom, rec_every, rec, metrics, u0_hist)
     metrics[M_REFINED] = 0.0
@@ -349,9 +350,9 @@ def refine_once(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     level = metrics[M_REFINED] + 1.0
     counts = (metrics[M_NEWTON_TOTAL], metrics[M_STEPS], metrics[M_REJECTED],
               metrics[M_TRIALS])
-    status = first_pass(gear, u_init, params, tire_model, tf, dt_out,
-                        tol_disp * REFINE_FACTOR ** level, tol_vel, stop_on_bottom, rec_every,
-                        rec, metrics, u0_hist)
+    status = integrate_pass(gear, u_init, params, tire_model, tf, dt_out,
+                            tol_disp * REFINE_FACTOR ** level, tol_vel, stop_on_bottom,
+                            rec_every, rec, metrics, u0_hist)
     metrics[M_REFINED] = level
     metrics[M_NEWTON_TOTAL] += counts[0]
     metrics[M_STEPS] += counts[1]
@@ -557,9 +558,9 @@ def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     no_record = np.empty((0, 0))
     n_out = int(round(tf / dt_out)) + 1
     for b in prange(params.shape[0]):
-        status[b] = first_pass(gear, u_inits[b], params[b], tire_model, tf, dt_out, tol_disp,
-                               tol_vel, stop_on_bottom, 0, no_record, metrics[b],
-                               np.empty(n_out))
+        status[b] = integrate_pass(gear, u_inits[b], params[b], tire_model, tf, dt_out,
+                                   tol_disp, tol_vel, stop_on_bottom, 0, no_record, metrics[b],
+                                   np.empty(n_out))
     for _ in range(MAX_REFINEMENTS):
         again = np.array([b for b in range(params.shape[0])
                           if needs_refining(status[b], metrics[b])], dtype=np.int64)
