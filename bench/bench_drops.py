@@ -5,10 +5,13 @@
 (or cache load) time is excluded and reported on its own. The reference runs the first
 --reference designs of the same batch in 2 worker processes; its ratio compares like with
 like: CPU time per drop against the batch's CPU time per drop (all its threads), and wall
-time per drop with both using the 2 cores. Every figure carries the load average (1 min)
-read when it was measured: other processes on this machine slow all of them.
+time per drop with both using the 2 cores. The batch is timed --repeat times and its
+figures are the medians: one run of 512 drops takes about 0.2 s, so a moment's load moves
+it by a quarter, while each reference drop takes seconds. Every figure carries the load
+average (1 min) read when it was measured: other processes on this machine slow all of them.
 
     .venv/bin/python bench/bench_drops.py [--designs 512] [--reference 8] [--seed 0]
+                                          [--repeat 5]
 """
 from __future__ import annotations
 
@@ -30,19 +33,24 @@ def _load() -> str:
     return f'[load {os.getloadavg()[0]:.2f}]'
 
 
-def _run(params, designs, model, tire):
-    """The batch through evaluate_designs (timed), then its integrator counters."""
+def _run(params, designs, model, tire, repeat):
+    """The batch through evaluate_designs, timed `repeat` times (the median wall and CPU
+    times, and the walls), then its integrator counters."""
     from lg_ros.model import evaluate_designs
     from lg_ros.model import drop as drop_api
     from lg_ros.model import integrator as core
-    cpu0, wall0 = time.process_time(), time.perf_counter()
-    ev = evaluate_designs(params, designs, model, tire)
-    wall, cpu = time.perf_counter() - wall0, time.process_time() - cpu0
+    walls, cpus = [], []
+    for _ in range(repeat):
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        ev = evaluate_designs(params, designs, model, tire)
+        walls.append(time.perf_counter() - wall0)
+        cpus.append(time.process_time() - cpu0)
+    wall, cpu = float(np.median(walls)), float(np.median(cpus))
     load = _load()
     metrics = np.empty((len(designs), core.N_METRICS))
     status = np.empty(len(designs), dtype=np.int64)
     drop_api._run_batch(params, model, designs, tire, metrics, status)
-    return ev, wall, cpu, load, metrics
+    return ev, wall, cpu, load, metrics, np.array(walls)
 
 
 def _worst_error(ev, refs) -> tuple[float, str]:
@@ -67,6 +75,8 @@ def main() -> None:
     parser.add_argument('--reference', type=int, default=8,
                         help='designs also run through the Radau reference (>= 8)')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--repeat', type=int, default=5,
+                        help='timed runs of the batch; the figures take their median')
     args = parser.parse_args()
 
     import numba
@@ -90,7 +100,8 @@ def main() -> None:
     print(f'machine: {os.cpu_count()} cpus, numba threads {numba.get_num_threads()}; numba '
           f'compile / cache load {compile_s:.1f} s {_load()}')
     for model, tire in CASES:
-        ev, wall, cpu, load, m = _run(params, designs, model, tire)
+        ev, wall, cpu, load, m, walls = _run(params, designs, model, tire,
+                                             max(1, args.repeat))
         ok = ev.ok
         steps = m[:, core.M_STEPS]
         trials = m[:, core.M_TRIALS]
@@ -104,7 +115,8 @@ def main() -> None:
         ref_wall = ref_walls.sum() / 2 / len(refs)        # 2 processes ran side by side
         err, key = _worst_error(ev, refs)
         print(f'\n{model} + {tire}: {int((~ok).sum())} of {count} drops failed (bottomed etc.)')
-        print(f'  drops/s                     {count / wall:10.0f}          {load}')
+        print(f'  drops/s                     {count / wall:10.0f}          {load}  (median of '
+              f'{len(walls)} runs; {count / walls.max():.0f}-{count / walls.min():.0f})')
         print(f'  CPU time per drop           {cpu / count * 1e3:10.3f} ms       {load}')
         print(f'  ns per design-step (CPU)    {cpu / trials.sum() * 1e9:10.0f}          {load}')
         print(f'  steps per drop              {steps.mean():10.0f} mean, {steps.max():.0f} max'

@@ -127,22 +127,6 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
 
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def _coupled(modal, x, row, drow, kx, vrow, dvrow, kv):
-    """The stroke and tire deflection Bm^T q and their rates Bm^T qd of a stage's linear
-    predictor, q = x[row] + kx*x[drow] and qd = x[vrow] + kv*x[dvrow]: what the 2-unknown
-    Newton solves on."""
-    zl0 = zl1 = zdl0 = zdl1 = 0.0
-    for i in range(x.shape[1]):
-        q = x[row, i] + kx * x[drow, i]
-        qd = x[vrow, i] + kv * x[dvrow, i]
-        zl0 += modal[MODE_STROKE, i] * q
-        zl1 += modal[MODE_DEFLECTION, i] * q
-        zdl0 += modal[MODE_STROKE, i] * qd
-        zdl1 += modal[MODE_DEFLECTION, i] * qd
-    return zl0, zl1, zdl0, zdl1
-
-
-@njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, law, ch, p,
             scale):
     """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces g
@@ -151,43 +135,62 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
 
     Writes the mid point x[X_QM:X_QDDM + 1] and the end x[X_Q1:X_QDD1 + 1]. Returns (Newton
     iterations of both stages or -1 if either failed, Fs_m, Ft_m, Fs, Ft).
+
+    Each stage's linear predictor is summed into the stroke and tire deflection Bm^T q and
+    their rates (what its 2-unknown Newton solves on) in the loop that forms it, and the
+    first stage's correction shares a loop with the second stage's predictor: three passes
+    over the modes in all.
     """
     n = x.shape[1]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
+    zl0 = zl1 = zdl0 = zdl1 = 0.0
     for i in range(n):
         um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
         vm = x[X_QD, i] + c * x[X_QDD, i]
+        acc = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
+                                  - modal[MODE_STIFFNESS, i] * um)
         x[X_QM, i] = um
         x[X_QDM, i] = vm
-        x[X_QDDM, i] = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
-                                           - modal[MODE_STIFFNESS, i] * um)
-    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_QM, X_QDDM, b, X_QDM, X_QDDM, c)
+        x[X_QDDM, i] = acc
+        q = um + b * acc
+        qd = vm + c * acc
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
     it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, coefs[row, 0, n], coefs[row, 0, n + 1],
                            coefs[row, 0, n + 2], coefs[row, 0, n + 3], g0 + 0.5 * dg_prev0,
                            g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale)
     if it1 < 0:
         return -1, g0, g1, g0, g1
-    for i in range(n):
-        acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
-                                                 + modal[MODE_DEFLECTION, i] * gm1)
-        x[X_QDDM, i] = acc
-        x[X_QM, i] += b * acc
-        x[X_QDM, i] += c * acc
-    # Stage 2, BDF over (t, t + h/2, t + h): qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
+    # Stage 1's correction, then stage 2, BDF over (t, t + h/2, t + h):
+    # qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
     c2 = -4.0 / h
     c3 = 3.0 / h
+    zl0 = zl1 = zdl0 = zdl1 = 0.0
     for i in range(n):
-        pv = c1 * x[X_Q, i] + c2 * x[X_QM, i]
-        pa = c1 * x[X_QD, i] + c2 * x[X_QDM, i]
+        acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                 + modal[MODE_DEFLECTION, i] * gm1)
+        qm = x[X_QM, i] + b * acc
+        qdm = x[X_QDM, i] + c * acc
+        x[X_QDDM, i] = acc
+        x[X_QM, i] = qm
+        x[X_QDM, i] = qdm
+        pv = c1 * x[X_Q, i] + c2 * qm
+        pa = c1 * x[X_QD, i] + c2 * qdm
+        q = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa - (c3 + modal[MODE_DAMPING, i]) * pv)
         x[X_QD1, i] = pv
         x[X_QDD1, i] = pa
-        x[X_Q1, i] = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa
-                                         - (c3 + modal[MODE_DAMPING, i]) * pv)
-    zl0, zl1, zdl0, zdl1 = _coupled(modal, x, X_Q1, X_Q1, 0.0, X_QD1, X_Q1, c3)
+        x[X_Q1, i] = q
+        qd = pv + c3 * q
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
     it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, coefs[row, 1, n],
                            coefs[row, 1, n + 1], coefs[row, 1, n + 2], coefs[row, 1, n + 3],
                            2.0 * gm0 - g0, 2.0 * gm1 - g1, rs, contact, law, ch, p, scale)

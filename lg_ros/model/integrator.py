@@ -103,23 +103,43 @@ def ladder_coefficients(modal, steps):
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _step_end(modal, x, h, tol_disp, tol_vel):
     """The local error of a step against the tolerances, _observe of its end, and the
-    fuselage displacement's own local error (m), in one call. The error is Bathe's end minus
-    the trapezoidal end from the same accelerations, on s, d, u0 (displacements) and their
-    rates."""
-    n = x.shape[1]
-    disp = rate = fuselage = 0.0
-    for r in (MODE_STROKE, MODE_DEFLECTION, MODE_FUSELAGE):
-        eu = ev = 0.0
-        for i in range(n):
-            mean_acc = x[X_QDD, i] + x[X_QDD1, i]
-            eu += modal[r, i] * (x[X_Q1, i] - x[X_Q, i] - h * x[X_QD, i]
-                                 - 0.25 * h * h * mean_acc)
-            ev += modal[r, i] * (x[X_QD1, i] - x[X_QD, i] - 0.5 * h * mean_acc)
-        disp = max(disp, abs(eu))
-        rate = max(rate, abs(ev))
-        if r == MODE_FUSELAGE:
-            fuselage = abs(eu)
-    return max(disp / tol_disp, rate / tol_vel), _observe(modal, x, X_Q1), fuselage
+    fuselage displacement's own local error (m). The error is Bathe's end minus the
+    trapezoidal end from the same accelerations, on s, d, u0 (displacements) and their
+    rates. It runs on every trial step, so it sums all of them, _observe's sums included,
+    in one pass over the modes: as four passes (three errors, then _observe) they took
+    about a tenth of the drop."""
+    es = ed = ef = vs = vd = vf = 0.0
+    s = sd = d = dd = u0 = v0 = a0 = stress = 0.0
+    hh = 0.25 * h * h
+    hv = 0.5 * h
+    for i in range(x.shape[1]):
+        q = x[X_Q1, i]
+        qd = x[X_QD1, i]
+        qdd = x[X_QDD1, i]
+        mean_acc = x[X_QDD, i] + qdd
+        eu = q - x[X_Q, i] - h * x[X_QD, i] - hh * mean_acc
+        ev = qd - x[X_QD, i] - hv * mean_acc
+        ms = modal[MODE_STROKE, i]
+        md = modal[MODE_DEFLECTION, i]
+        mf = modal[MODE_FUSELAGE, i]
+        es += ms * eu
+        ed += md * eu
+        ef += mf * eu
+        vs += ms * ev
+        vd += md * ev
+        vf += mf * ev
+        s += ms * q
+        sd += ms * qd
+        d += md * q
+        dd += md * qd
+        u0 += mf * q
+        v0 += mf * qd
+        a0 += mf * qdd
+        stress += modal[MODE_STRESS_U, i] * q + modal[MODE_STRESS_A, i] * qdd
+    disp = max(abs(es), abs(ed), abs(ef))
+    rate = max(abs(vs), abs(vd), abs(vf))
+    return (max(disp / tol_disp, rate / tol_vel), (s, sd, d, dd, u0, v0, a0, stress),
+            abs(ef))
 
 
 @njit(cache=True, error_model='numpy')
