@@ -1,4 +1,7 @@
 """Landing-gear drop physics (MODEL.md §1-§8): models, integrator, objectives. No ROS here."""
+from lg_ros.model.compiled_cache import drop_stale_cache
+
+drop_stale_cache()   # before a compiled function first loads from numba's cache
 from lg_ros.model.design import (DESIGN_LOWER, DESIGN_NAMES, DESIGN_UNITS, DESIGN_UPPER,
                                  DESIGN_V0, PAPER_OPTIMUM, check_design, parse_design,
                                  validate_designs)
