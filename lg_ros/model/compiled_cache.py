@@ -43,7 +43,10 @@ def drop_stale_cache(package_dir: Path = PACKAGE_DIR) -> bool:
         cache.mkdir(exist_ok=True)
         for path in [*cache.glob('*.nbi'), *cache.glob('*.nbc')]:
             path.unlink(missing_ok=True)   # another process may be clearing it too
-        stamp.write_text(digest)
+        # Written aside and renamed, so a process starting meanwhile never reads half a stamp.
+        fresh = stamp.with_name(f'{STAMP_NAME}.{os.getpid()}')
+        fresh.write_text(digest)
+        os.replace(fresh, stamp)
     except OSError:
         return False
     return True
