@@ -12,6 +12,7 @@ gets an error per design; nothing in a request can stop the node serving.
 """
 from __future__ import annotations
 
+import array
 import math
 import os
 import sys
@@ -283,13 +284,13 @@ class SimulatorNode(Node):
                 self._publish_result(data, head)
             self._tick(head)
         self._account(valid.size, next((e for e in errors if e), ''), refused=bool(error))
-        response.objectives = objectives.ravel()
+        response.objectives = _float64s(objectives)
         response.ok = ok.tolist()
         response.bottomed = bottomed.tolist()
         response.error = errors
         response.metric_names = list(METRIC_NAMES)
-        response.metrics = np.column_stack([metrics[name] for name in METRIC_NAMES]).ravel() \
-            if rows else []
+        response.metrics = _float64s(np.column_stack([metrics[name] for name in METRIC_NAMES])
+                                     if rows else np.zeros(0))
         return response
 
     def run_drop(self, request, response):
@@ -437,6 +438,12 @@ class SimulatorNode(Node):
         self.diagnostics.final_report()
         if self.live is not None:
             self.live.close()
+
+
+def _float64s(values: np.ndarray) -> array.array:
+    """A float64[] field's value: rosidl checks every element of anything but an array.array
+    (1.6 ms for the metrics of 1000 designs), and copies an array.array as it is."""
+    return array.array('d', np.ascontiguousarray(values, dtype=float).tobytes())
 
 
 def _msgtype(msg_type) -> str:
