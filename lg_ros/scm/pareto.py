@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256) -> np.ndarray:
@@ -36,15 +37,30 @@ def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256)
 
 def dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
     """For each row of Q, whether some row of P dominates it."""
-    if len(P) == 0 or len(Q) == 0:
-        return np.zeros(len(Q), bool)
-    le = np.ones((len(Q), len(P)), bool)
-    lt = np.zeros((len(Q), len(P)), bool)
-    for j in range(Q.shape[1]):   # objective by objective: m is small, the pairs are many
-        q, p = Q[:, j, None], P[None, :, j]
-        le &= p <= q
-        lt |= p < q
-    return np.any(le & lt, axis=1)
+    P = np.ascontiguousarray(P, dtype=float)
+    Q = np.ascontiguousarray(Q, dtype=float)
+    if P.ndim != 2 or Q.ndim != 2 or (len(P) and len(Q) and P.shape[1] != Q.shape[1]):
+        raise ValueError(f'P and Q must be (n, m) with the same m, got {P.shape} and {Q.shape}')
+    return _dominated_by(P, Q)
+
+
+@njit(cache=True)
+def _dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    # Pair by pair with an early exit: a dominated row usually meets a dominator long before
+    # the end of P, where comparing whole (Q, P) matrices always pays for every pair.
+    out = np.zeros(Q.shape[0], np.bool_)
+    for i in range(Q.shape[0]):
+        for k in range(P.shape[0]):
+            strictly = False
+            for j in range(Q.shape[1]):
+                if not P[k, j] <= Q[i, j]:   # NaN compares false: it dominates nothing
+                    break
+                strictly = strictly or P[k, j] < Q[i, j]
+            else:
+                if strictly:
+                    out[i] = True
+                    break
+    return out
 
 
 def knee_set(F: np.ndarray, c: float = 100.0, k: int = 15) -> np.ndarray:

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from lg_ros.scm import averaged_hausdorff, knee_set, non_dominated
+from lg_ros.scm.pareto import dominated_by
 
 
 def _brute(F):
@@ -17,6 +18,24 @@ def test_non_dominated_matches_brute_force(n, m):
     F[::7] = F[::7].round(1)      # ties
     F[::11] = F[3]                # duplicates
     np.testing.assert_array_equal(non_dominated(F), _brute(F))
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_dominated_by_matches_the_definition_pair_by_pair(seed):
+    # Coarse integers give ties and duplicates; inf, -inf and NaN are what failed and
+    # masked rows hold (NaN compares false, so it neither dominates nor is dominated).
+    rng = np.random.default_rng(seed)
+    m = seed + 1
+    P = rng.integers(0, 4, (300, m)).astype(float)
+    Q = rng.integers(0, 4, (200, m)).astype(float)
+    for A in (P, Q):
+        for value in (np.inf, -np.inf, np.nan):
+            A[rng.random(A.shape) < 0.03] = value
+    want = np.any(np.all(P[None] <= Q[:, None], 2) & np.any(P[None] < Q[:, None], 2), 1)
+    np.testing.assert_array_equal(dominated_by(P, Q), want)
+    assert want.any() and not want.all()
+    assert dominated_by(P[:0], Q).tolist() == [False] * len(Q)
+    assert dominated_by(P, Q[:0]).shape == (0,)
 
 
 def test_failed_rows_are_never_pareto_and_dominate_nothing():
