@@ -43,7 +43,13 @@ install: interfaces
 	$(BIN)/python setup.py --quiet build --build-base $(BUILD) install --prefix $(VENV) \
 	  --single-version-externally-managed --record $(VENV)/lg_ros-files.txt >/dev/null
 	ln -sf ../lib/lg_ros/lg $(BIN)/lg
-	$(BIN)/python -c 'from lg_ros.model import warm_up; print(f"drop model compiled (numba cache) in {warm_up():.0f} s")'
+	$(BIN)/python -P -c '$(WARM_UP)'
+
+# numba caches the compiled model beside the sources it came from, so the installed copy
+# (which lg and the nodes run; -P keeps the working directory off sys.path) and the source
+# tree (which the tests import) are compiled each once, ahead of their first drop.
+WARM_UP := from lg_ros.model import warm_up; import lg_ros; \
+  print(f"drop model compiled (numba cache) in {warm_up():.0f} s for {lg_ros.__path__[0]}")
 
 # npm packages of the browser and Foxglove-client tests (package.json + package-lock.json),
 # installed exactly as locked into build/node/node_modules; no install scripts are needed
@@ -70,6 +76,7 @@ run: install node
 	$(BIN)/lg report bags/$(RUN_NAME)
 
 test: install node
+	$(BIN)/python -c '$(WARM_UP)'
 	$(BIN)/python -m pytest
 
 bench: install
