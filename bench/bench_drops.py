@@ -97,8 +97,9 @@ def main() -> None:
     print(f'{args.designs} random Table-3 designs (seed {args.seed}), Tf = {params.Tf:g} s; '
           f'step ladder {ladder[0] * 1e6:g} us .. {ladder[-1] * 1e3:g} ms, tolerances '
           f'{drop_api.TOL_DISPLACEMENT:g} m, {drop_api.TOL_VELOCITY:g} m/s')
-    print(f'machine: {os.cpu_count()} cpus, numba threads {numba.get_num_threads()}; numba '
-          f'compile / cache load {compile_s:.1f} s {_load()}')
+    print(f'machine: {os.cpu_count()} cpus, numba threads {numba.get_num_threads()} '
+          f'({numba.threading_layer()} layer); numba compile / cache load {compile_s:.1f} s '
+          f'{_load()}')
     for model, tire in CASES:
         ev, wall, cpu, load, m, walls = _run(params, designs, model, tire,
                                              max(1, args.repeat))

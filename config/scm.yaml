@@ -9,7 +9,7 @@ fd_scheme: central     # one-sided at the box faces
 armijo_beta: 1.0e-4    # Eq. 23
 prune: centre          # do not subdivide periodic cells whose centre another centre dominates
 max_expansions: 1      # rounds following refined sequences out of the subdivided cells
-batch_size: 512        # cells per evaluation batch (a kill loses at most one batch)
+batch_size: 4096       # cells per evaluation batch (a kill loses at most one, ~2 s of drops)
 knee_c: 100            # knee set: Delta = ||r_max - r_min|| / c (paper §4.3)
 knee_k: 15             # the smallest ball around r_min holding at least k points
 model: flexible        # the paper's improved model

@@ -50,6 +50,12 @@ STEP_RUNGS = 25
 TOL_DISPLACEMENT = 1e-7    # m, on the stroke, tire deflection and fuselage displacement
 TOL_VELOCITY = 4e-4        # m/s, on their rates
 
+# drop_batch's rows are handed to the threads this many at a time, as each thread comes
+# free (TBB's work stealing; numba's other threading layers ignore it). A drop costs 0.1-5
+# ms, far above the cost of a task, and a thread slowed by another process on its core
+# then takes fewer drops instead of holding the whole batch up.
+DROPS_PER_TASK = 1
+
 _TIRE_CODES = {'linear': core.TIRE_LINEAR, 'hertz': core.TIRE_HERTZ, 'hybrid': core.TIRE_HYBRID}
 _METRIC_INDEX = {'efficiency': core.M_EFFICIENCY, 'peak_tire_force': core.M_PEAK_TIRE,
                  'peak_strut_force': core.M_PEAK_STRUT, 'max_stroke': core.M_MAX_STROKE,
@@ -315,9 +321,10 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
                metrics: np.ndarray, status: np.ndarray) -> None:
     """drop_batch on designs (B, 4): one structure, per-design parameters and u(0) (s0)."""
     prob = _problem(p, model, step_ladder())
-    # drop_batch's prange gives each thread one contiguous block of rows. Neighbouring
-    # designs (an SCM batch comes in cell order) take alike long, so blocks of them leave
-    # a thread idle while another finishes the long drops: deal the rows out in turn.
+    # Without work stealing (numba's omp and workqueue layers) drop_batch's prange gives
+    # each thread one contiguous block of rows. Neighbouring designs (an SCM batch comes
+    # in cell order) take alike long, so blocks of them would leave a thread idle while
+    # another finishes the long drops: deal the rows out in turn.
     order = _dealt_order(designs.shape[0], numba.get_num_threads())
     dealt = designs[order]
     rows = _design_rows(p, dealt)
@@ -325,8 +332,9 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
     u_inits = np.zeros((dealt.shape[0], n))
     u_inits[:, :4 if n == 8 else 1] = (-dealt[:, 0] * p.A / p.k_stop)[:, None]
     dealt_metrics, dealt_status = np.empty_like(metrics), np.empty_like(status)
-    core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP, TOL_DISPLACEMENT,
-                    TOL_VELOCITY, True, dealt_metrics, dealt_status)
+    with numba.parallel_chunksize(DROPS_PER_TASK):
+        core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP,
+                        TOL_DISPLACEMENT, TOL_VELOCITY, True, dealt_metrics, dealt_status)
     metrics[order] = dealt_metrics
     status[order] = dealt_status
 
