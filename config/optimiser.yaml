@@ -12,7 +12,7 @@
     autostart: false            # optimise at start-up, without an Optimise goal
     evaluate_services: ['/landing_gear/simulator/evaluate']
     run_drop_service: ''        # '' = beside the first evaluate service
-    request_size: 1024          # [designs] per evaluate request (paper run: 65 s of SCM at 1024, 76 s at 256)
+    request_size: 1024          # [designs] per evaluate request (paper run: 46-53 s of SCM at 1024 and 4096 alike)
     service_timeout: 300.0      # [s] per request, then its designs are re-sent
     retries: 3                  # re-sends of a design before it is reported failed
     wait_log_period: 5.0        # [s] between 'waiting for simulators' log lines
