@@ -51,9 +51,11 @@ TOL_DISPLACEMENT = 1e-7    # m, on the stroke, tire deflection and fuselage disp
 TOL_VELOCITY = 4e-4        # m/s, on their rates
 
 # drop_batch's rows are handed to the threads this many at a time, as each thread comes
-# free (TBB's work stealing; numba's other threading layers ignore it). A drop costs 0.1-5
-# ms, far above the cost of a task, and a thread slowed by another process on its core
-# then takes fewer drops instead of holding the whole batch up.
+# free (TBB's work stealing; numba's other threading layers ignore it and give each thread
+# one fixed block). A drop costs 0.1-5 ms, far above the cost of a task. Neighbouring
+# designs (an SCM batch comes in cell order) take alike long, and a thread slowed by long
+# drops or by another process on its core then takes fewer of them instead of holding the
+# whole batch up.
 DROPS_PER_TASK = 1
 
 _TIRE_CODES = {'linear': core.TIRE_LINEAR, 'hertz': core.TIRE_HERTZ, 'hybrid': core.TIRE_HYBRID}
@@ -321,28 +323,13 @@ def _run_batch(p: GearParams, model: str, designs: np.ndarray, tire: str,
                metrics: np.ndarray, status: np.ndarray) -> None:
     """drop_batch on designs (B, 4): one structure, per-design parameters and u(0) (s0)."""
     prob = _problem(p, model, step_ladder())
-    # Without work stealing (numba's omp and workqueue layers) drop_batch's prange gives
-    # each thread one contiguous block of rows. Neighbouring designs (an SCM batch comes
-    # in cell order) take alike long, so blocks of them would leave a thread idle while
-    # another finishes the long drops: deal the rows out in turn.
-    order = _dealt_order(designs.shape[0], numba.get_num_threads())
-    dealt = designs[order]
-    rows = _design_rows(p, dealt)
+    rows = _design_rows(p, designs)
     n = prob.structure.n
-    u_inits = np.zeros((dealt.shape[0], n))
-    u_inits[:, :4 if n == 8 else 1] = (-dealt[:, 0] * p.A / p.k_stop)[:, None]
-    dealt_metrics, dealt_status = np.empty_like(metrics), np.empty_like(status)
+    u_inits = np.zeros((designs.shape[0], n))
+    u_inits[:, :4 if n == 8 else 1] = (-designs[:, 0] * p.A / p.k_stop)[:, None]
     with numba.parallel_chunksize(DROPS_PER_TASK):
         core.drop_batch(prob.gear, u_inits, rows, _TIRE_CODES[tire], p.Tf, STEP,
-                        TOL_DISPLACEMENT, TOL_VELOCITY, True, dealt_metrics, dealt_status)
-    metrics[order] = dealt_metrics
-    status[order] = dealt_status
-
-
-def _dealt_order(count: int, threads: int) -> np.ndarray:
-    """Row indices that put every threads-th row into the same contiguous block:
-    0, t, 2t, ..., 1, t + 1, ... for t threads."""
-    return np.argsort(np.arange(count) % max(1, threads), kind='stable')
+                        TOL_DISPLACEMENT, TOL_VELOCITY, True, metrics, status)
 
 
 def warm_up(params: GearParams | None = None, model: str = 'flexible',
