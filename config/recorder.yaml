@@ -13,3 +13,4 @@
     drain_idle: 0.5             # [s] on stop, drain until quiet this long
     drain_timeout: 30.0         # [s] ... at most
     nice: 10                    # CPU niceness added to all its threads: simulators beside it keep their cores
+    idle_priority: true         # SCHED_IDLE: its threads never preempt a drop, and catch up on idle cores

@@ -69,21 +69,26 @@ def stamp_offset(store, msgtype: str) -> int | None:
     return None
 
 
-def lower_priority(increment: int) -> None:
-    """Add `increment` to the niceness of every thread of this process (DDS started its
-    threads before any parameter could be read; threads started later inherit it).
+def lower_priority(increment: int, idle: bool) -> None:
+    """Add `increment` to the niceness of every thread of this process and, with `idle`,
+    put them under SCHED_IDLE (DDS started its threads before any parameter could be read;
+    threads started later inherit both).
 
     Everything the recorder takes waits for it in reliable KEEP_ALL queues, so it can lag
     behind without losing a message. A simulator beside it cannot: its batch runs on every
     core, and a core taken by the recorder for a moment holds up the whole batch. Lower
-    priority lets the recorder catch up in the gaps instead (the optimiser's turn).
+    priority lets the recorder catch up in the gaps instead (the optimiser's turn). Even at
+    nice 10 a recorder thread woken by a message takes the core from a drop at once;
+    SCHED_IDLE threads never preempt, and run where a core would otherwise idle.
     """
-    if increment <= 0:
-        return
     for task in Path('/proc/self/task').iterdir():
         tid = int(task.name)
         try:
-            os.setpriority(os.PRIO_PROCESS, tid, os.getpriority(os.PRIO_PROCESS, tid) + increment)
+            if increment > 0:
+                os.setpriority(os.PRIO_PROCESS, tid,
+                               os.getpriority(os.PRIO_PROCESS, tid) + increment)
+            if idle:
+                os.sched_setscheduler(tid, os.SCHED_IDLE, os.sched_param(0))
         except OSError:   # a thread that has just ended (ProcessLookupError)
             pass
 
@@ -106,6 +111,8 @@ PARAMS = [
     Param('drain_timeout', 30.0, '[s] on stop: drain at most this long'),
     Param('min_free_mb', 100.0, '[MiB] less free disk: refuse to start, or stop'),
     Param('nice', 10, 'CPU niceness added to the whole process; 0 = as started',
+          read_only=True),
+    Param('idle_priority', True, 'run under SCHED_IDLE: only on cores nothing else wants',
           read_only=True),
 ]
 
@@ -139,7 +146,7 @@ class RecorderNode(Node):
         values = declare(self, PARAMS)
         self.settings = RecorderSettings.from_parameters(values)
         check(values, [('nice', lambda v: 0 <= v <= 19, 'an increment from 0 to 19')])
-        lower_priority(int(values['nice']))
+        lower_priority(int(values['nice']), idle=bool(values['idle_priority']))
         self.run_name = values['run_name'] or default_run_name()
         self.path = Path(values['output_dir'] or Path(values['bags_dir']) / self.run_name)
         self.patterns = [topic_pattern(t, self.get_namespace()) for t in values['topics']]

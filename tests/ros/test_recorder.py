@@ -1,5 +1,6 @@
 """recorder_node: a SIGINT mid-drop leaves a bag both readers open; an existing bag
-directory is refused before anything is recorded; its threads run at its nice level."""
+directory is refused before anything is recorded; its threads run at its nice level and
+under SCHED_IDLE."""
 from __future__ import annotations
 
 import os
@@ -92,21 +93,25 @@ def test_bag_path_from_run_name(start_node, tmp_path, name):
     assert set(open_with_both_readers(bag)) <= {'/diagnostics'}   # its own reports at most
 
 
-@pytest.mark.parametrize('nice', [None, 0, 4])
-def test_the_recorder_runs_every_thread_at_its_nice_level(start_node, tmp_path, nice):
-    """Default 10: every thread, DDS's included (started before parameters are read)."""
-    args = ['-p', f'output_dir:={tmp_path / "bag"}'] + ([] if nice is None else
-                                                         ['-p', f'nice:={nice}'])
+@pytest.mark.parametrize('nice,idle', [(None, None), (0, False), (4, None)])
+def test_the_recorder_runs_every_thread_at_its_priority(start_node, tmp_path, nice, idle):
+    """Default nice 10 under SCHED_IDLE: every thread, DDS's included (started before
+    parameters are read)."""
+    args = ['-p', f'output_dir:={tmp_path / "bag"}']
+    args += [] if nice is None else ['-p', f'nice:={nice}']
+    args += [] if idle is None else ['-p', f'idle_priority:={str(idle).lower()}']
     recorder = start_node('recorder_node', *args)
     deadline = time.monotonic() + 60
     while not (tmp_path / 'bag').exists():
         assert time.monotonic() < deadline, recorder.output()
         time.sleep(0.05)
     base = os.getpriority(os.PRIO_PROCESS, 0)
-    tasks = list(Path(f'/proc/{recorder.pid}/task').iterdir())
+    tasks = [int(t.name) for t in Path(f'/proc/{recorder.pid}/task').iterdir()]
     assert len(tasks) > 3                   # the DDS threads are there
-    assert {os.getpriority(os.PRIO_PROCESS, int(t.name)) for t in tasks} == {
+    assert {os.getpriority(os.PRIO_PROCESS, t) for t in tasks} == {
         min(19, base + (10 if nice is None else nice))}
+    assert {os.sched_getscheduler(t) for t in tasks} == {
+        os.SCHED_OTHER if idle is False else os.SCHED_IDLE}
     assert recorder.stop() == 0
 
 
