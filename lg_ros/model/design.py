@@ -57,6 +57,8 @@ def validate_designs(designs: Any, lower: Sequence[float] | None = None,
     if isinstance(designs, np.ndarray) and designs.ndim == 1 and designs.size == 4:
         rows: Sequence[Any] = [designs]
     elif isinstance(designs, np.ndarray) and designs.ndim == 2:
+        if designs.shape[1] == 4 and designs.dtype.kind in 'fiu':
+            return _numeric_errors(designs, lower, upper)
         rows = list(designs)
     elif isinstance(designs, np.ndarray):
         return [f'designs must be a (B, 4) array, got shape {designs.shape}']
@@ -66,6 +68,20 @@ def validate_designs(designs: Any, lower: Sequence[float] | None = None,
         except TypeError:
             return [f'designs must be a (B, 4) array, got {type(designs).__name__}']
     return [_design_error(row, lower, upper) for row in rows]
+
+
+def _numeric_errors(designs: np.ndarray, lower, upper) -> list[str]:
+    """validate_designs of a numeric (B, 4) array: the rows are checked at once, and only
+    the failing ones one by one for their message (an SCM batch is thousands of rows)."""
+    values = designs.astype(float, copy=False)
+    with np.errstate(invalid='ignore'):
+        fine = np.isfinite(values) & (values > 0)
+        if lower is not None and upper is not None:
+            fine &= (values >= lower) & (values <= upper)
+    errors = [''] * len(values)
+    for i in np.flatnonzero(~fine.all(axis=1)):
+        errors[i] = _design_error(values[i], lower, upper)
+    return errors
 
 
 def check_design(design: Any, lower: Sequence[float] | None = None,

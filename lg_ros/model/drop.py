@@ -147,8 +147,9 @@ def step_ladder() -> np.ndarray:
 
 
 def _objectives(metrics: np.ndarray) -> np.ndarray:
-    return np.array([metrics[core.M_F1], -metrics[core.M_EFFICIENCY], metrics[core.M_F3],
-                     metrics[core.M_SETTLING]])
+    """F1..F4 from a drop's metrics (..., N_METRICS): the last axis holds the metrics."""
+    return np.stack([metrics[..., core.M_F1], -metrics[..., core.M_EFFICIENCY],
+                     metrics[..., core.M_F3], metrics[..., core.M_SETTLING]], axis=-1)
 
 
 def _error_text(status: int, metrics: np.ndarray) -> str:
@@ -288,14 +289,16 @@ def evaluate_designs(params: GearParams, designs: Any, model: str = 'flexible',
         raise DesignError(f'designs must be a (B, 4) array, got {type(designs).__name__}') from None
     input_errors = validate_designs(designs, bounded=False)
     count = len(input_errors)
+    valid = np.array([not err for err in input_errors], dtype=bool)
     batch = np.full((count, 4), np.nan)
-    if count == 1 and not input_errors[0] and np.ndim(designs) == 1:
+    if count == 1 and valid[0] and np.ndim(designs) == 1:
         batch[0] = np.asarray(designs, dtype=float)     # one design given as a flat row
+    elif isinstance(designs, np.ndarray) and designs.ndim == 2 and designs.dtype.kind in 'fiu':
+        batch[valid] = designs[valid]
     else:
         for i, (row, err) in enumerate(zip(designs, input_errors)):
             if not err:
                 batch[i] = np.asarray(row, dtype=float)
-    valid = np.array([not err for err in input_errors], dtype=bool)
     metrics = np.full((count, core.N_METRICS), np.nan)
     status = np.full(count, -1, dtype=np.int64)
     if valid.any():
@@ -306,14 +309,13 @@ def evaluate_designs(params: GearParams, designs: Any, model: str = 'flexible',
         metrics[idx] = sub_metrics
         status[idx] = sub_status
     ok = status == core.OK
-    errors = [input_errors[i] if not valid[i] else _error_text(int(status[i]), metrics[i])
-              for i in range(count)]
+    errors = [''] * count
+    for i in np.flatnonzero(~ok):
+        errors[i] = input_errors[i] if not valid[i] else _error_text(int(status[i]), metrics[i])
     objectives = np.full((count, 4), np.nan)
-    metric_arrays = {name: np.full(count, np.nan) for name in METRIC_NAMES}
-    for i in np.flatnonzero(ok):
-        objectives[i] = _objectives(metrics[i])
-        for name, j in _METRIC_INDEX.items():
-            metric_arrays[name][i] = metrics[i, j]
+    objectives[ok] = _objectives(metrics[ok])
+    metric_arrays = {name: np.where(ok, metrics[:, j], np.nan)
+                     for name, j in _METRIC_INDEX.items()}
     return Evaluation(objectives=objectives, ok=ok, errors=errors, metrics=metric_arrays,
                       bottomed=status == core.BOTTOMED, designs=batch, model=model,
                       tire_model=tire)
