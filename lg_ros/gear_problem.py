@@ -18,6 +18,7 @@ import numpy as np
 from lg_ros.model import (DESIGN_LOWER, DESIGN_NAMES, DESIGN_UPPER, DESIGN_V0, METRIC_NAMES,
                           MODELS, OBJECTIVE_NAMES, TIRE_MODELS, Evaluation, GearParams,
                           evaluate_designs)
+from lg_ros.deferred import Deferred
 from lg_ros.errors import ConfigError, LgError
 
 
@@ -32,14 +33,21 @@ class GearProblem:
                  baseline_metrics: Mapping[str, float] | None = None, model: str = 'flexible',
                  tire_model: str = 'hybrid', gas_volume: float = DESIGN_V0,
                  lower: Sequence[float] = DESIGN_LOWER, upper: Sequence[float] = DESIGN_UPPER,
-                 evaluate_batch: Callable[..., Evaluation] | None = None) -> None:
+                 evaluate_batch: Callable[..., Evaluation] | None = None,
+                 submit_batch: Callable[..., Deferred[Evaluation]] | None = None) -> None:
         """The problem normalised by the baseline's objectives, which the caller supplies.
 
         `from_baseline_drop` is the usual way in: it simulates the baseline drop first.
         evaluate_batch: a stand-in for lg_ros.model.evaluate_designs (same signature and
         result), e.g. the optimiser node's evaluation over the simulators' ROS service.
+        submit_batch: the same evaluation started in the background (same arguments; the
+        Evaluation comes from the Deferred it returns). With it the problem has
+        `Problem.submit`, and SCM prefetches.
         """
         self._evaluate_batch = evaluate_designs if evaluate_batch is None else evaluate_batch
+        self._submit_batch = submit_batch
+        if submit_batch is not None:   # only then: SCM prefetches whatever a problem submits
+            self.submit = self._submit
         _check_laws(model, tire_model)
         self.model, self.tire_model = model, tire_model
         self.lower = np.array(lower, dtype=float)
@@ -63,7 +71,8 @@ class GearProblem:
                            tire_model: str = 'hybrid', gas_volume: float = DESIGN_V0,
                            lower: Sequence[float] = DESIGN_LOWER,
                            upper: Sequence[float] = DESIGN_UPPER,
-                           evaluate_batch: Callable[..., Evaluation] | None = None
+                           evaluate_batch: Callable[..., Evaluation] | None = None,
+                           submit_batch: Callable[..., Deferred[Evaluation]] | None = None
                            ) -> 'GearProblem':
         """Simulate the baseline gear's drop (one evaluation), then build the problem on it.
 
@@ -77,12 +86,21 @@ class GearProblem:
             raise LgError(f'the baseline gear fails its drop ({base.errors[0]}); '
                           'objectives cannot be normalised')
         return cls(params, base.objectives[0], {k: float(v[0]) for k, v in base.metrics.items()},
-                   model, tire_model, gas_volume, lower, upper, evaluate_batch)
+                   model, tire_model, gas_volume, lower, upper, evaluate_batch, submit_batch)
 
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Normalised objectives (B, 4) and ok flags of a batch of designs (B, 4)."""
         X = np.ascontiguousarray(X, dtype=float)
-        ev = self._evaluate_batch(self.params, X, self.model, self.tire_model)
+        return self._normalised(X, self._evaluate_batch(self.params, X, self.model,
+                                                        self.tire_model))
+
+    def _submit(self, X: np.ndarray) -> Deferred[tuple[np.ndarray, np.ndarray]]:
+        """Problem.submit (with a submit_batch): what `evaluate` gives, once it is back."""
+        X = np.ascontiguousarray(X, dtype=float)
+        return self._submit_batch(self.params, X, self.model, self.tire_model).then(
+            lambda ev: self._normalised(X, ev))
+
+    def _normalised(self, X: np.ndarray, ev: Evaluation) -> tuple[np.ndarray, np.ndarray]:
         table = np.column_stack([ev.objectives] + [ev.metrics[name] for name in METRIC_NAMES])
         for row, values, ok, error in zip(X, table, ev.ok, ev.errors):
             self._seen[row.tobytes()] = (values, bool(ok), error)

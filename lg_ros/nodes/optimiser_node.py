@@ -26,6 +26,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from std_msgs.msg import String
 
+from lg_ros.deferred import Deferred
 from lg_ros.errors import LgError
 from lg_ros.nodes.conversions import pareto_msg
 from lg_ros.nodes.diagnostics import ERROR, OK, WARN, Health, NodeDiagnostics, Rate
@@ -255,7 +256,7 @@ class OptimiserNode(Node):
         first_id = self.drop_ids.next
         problem = GearProblem.from_baseline_drop(
             gear, config.model, config.tire_model, gas_volume=config.gas_volume,
-            evaluate_batch=self._evaluate_batch)
+            evaluate_batch=self._evaluate_batch, submit_batch=self._submit_batch)
         scales_drops = list(range(first_id, self.drop_ids.next))
         run_config = {
             'run_name': self.run_name, 'scm_config_path': str(path or ''),
@@ -319,14 +320,26 @@ class OptimiserNode(Node):
 
     def _evaluate_batch(self, params, designs, model: str = 'flexible',
                         tire_model: str | None = None):
-        """The evaluator, counting the designs in flight and done for /diagnostics."""
+        return self._submit_batch(params, designs, model, tire_model).result()
+
+    def _submit_batch(self, params, designs, model: str = 'flexible',
+                      tire_model: str | None = None) -> Deferred:
+        """The evaluator's submit, counting the designs in flight and done for /diagnostics."""
         self._in_flight = len(designs)
         try:
-            evaluation = self.evaluator(params, designs, model, tire_model)
-        finally:
+            submitted = self.evaluator.submit(params, designs, model, tire_model)
+        except BaseException:
             self._in_flight = 0
-        self._evaluated.add(len(designs))
-        return evaluation
+            raise
+
+        def finish():
+            try:
+                evaluation = submitted.result()
+            finally:
+                self._in_flight = 0
+            self._evaluated.add(len(designs))
+            return evaluation
+        return Deferred(finish)
 
     def _run_drop(self, design, model: str, tire: str, gas_volume: float, Tf: float) -> int:
         drop_id = self.drop_ids.take(1)[0]

@@ -24,6 +24,7 @@ Choices (documented in the README, "Optimising offline"):
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,12 +59,21 @@ def _to_design(x: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarra
     return lower + x * (upper - lower)
 
 
+def centre_designs(grid: CellGrid, cells: np.ndarray, lower: np.ndarray,
+                   upper: np.ndarray) -> np.ndarray:
+    """The designs at the centres of `cells`: the first thing `map_cells` evaluates."""
+    return _to_design(grid.centre(grid.coords(np.asarray(cells, dtype=np.int64))), lower, upper)
+
+
 def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
               upper: np.ndarray, settings: MapSettings,
-              members: np.ndarray | None = None) -> CellMap:
+              members: np.ndarray | None = None,
+              on_probed: Callable[[], None] | None = None) -> CellMap:
     """C(z) for each cell in `cells` (linear indices on `grid`); `evaluate` is batched.
 
     `members` (sorted) are all the cells mapped at this level; see the module notes.
+    `on_probed` is called once the difference probes are evaluated, before the directions
+    are formed from them (the longest stretch without an evaluation).
     """
     cells = np.asarray(cells, dtype=np.int64)
     B, N = cells.size, grid.dim
@@ -73,6 +83,8 @@ def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
     m = F0.shape[1]
 
     J, ok_j = _jacobian(grid, z, F0, ok0, evaluate, lower, upper, settings, members)
+    if on_probed is not None:
+        on_probed()
     v = _projected_direction(grid, z, J, ok_j)
     v_norm = np.linalg.norm(v, axis=1)
     grad_scale = np.maximum(np.abs(J).max(axis=(1, 2), initial=0.0), 1.0)

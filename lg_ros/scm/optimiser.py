@@ -27,7 +27,7 @@ import numpy as np
 
 from lg_ros.scm import checkpoint as ckpt
 from lg_ros.scm.cells import SINK, CellGrid
-from lg_ros.scm.mapping import MapSettings, map_cells
+from lg_ros.scm.mapping import MapSettings, centre_designs, map_cells
 from lg_ros.scm.pareto import dominated_by, non_dominated
 from lg_ros.scm.polish import AUTO_SHARE, MAX_EXPLORE, PolishSettings, PolishStats
 from lg_ros.scm.polish import polish as polish_front
@@ -219,7 +219,7 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
                                      cache_hits=cache.hits, candidates=candidates,
                                      elapsed=time.perf_counter() - started))
 
-        maps = _map_level(grid, cells, cache.evaluate, lower, upper, settings, batch_size,
+        maps = _map_level(grid, cells, cache, lower, upper, settings, batch_size,
                           max_expansions if level > 0 else 0, report)
         order = np.argsort(maps['cells'], kind='stable')
         mapped = {k: v[order] for k, v in maps.items()}
@@ -281,10 +281,14 @@ def optimise(problem: Problem, divisions: int | Sequence[int], levels: int = 1,
         polish=stats)
 
 
-def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
+def _map_level(grid: CellGrid, cells: np.ndarray, cache: EvaluationCache, lower, upper,
                settings: MapSettings, batch_size: int, max_expansions: int,
                report: Callable[[int, int], None]) -> dict[str, np.ndarray]:
-    """Map `cells` in batches, then the outside cells their sequences reach."""
+    """Map `cells` in batches, then the outside cells their sequences reach.
+
+    While a batch's descent directions are formed, the next batch's centres (which its map
+    evaluates first, whatever the answers) are prefetched: simulators elsewhere then work
+    on them instead of waiting for the optimiser."""
     parts: list = []
     known = np.sort(cells)
     todo = known
@@ -293,8 +297,10 @@ def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
     for expansion in range(max_expansions + 1):
         total = done + todo.size
         for start in range(0, todo.size, batch_size):
-            part = map_cells(grid, todo[start:start + batch_size], evaluate, lower, upper,
-                             settings, members=known)
+            upcoming = todo[start + batch_size:start + 2 * batch_size]
+            part = map_cells(grid, todo[start:start + batch_size], cache.evaluate, lower,
+                             upper, settings, members=known,
+                             on_probed=_prefetch(cache, grid, upcoming, lower, upper))
             parts.append(part)
             done += part.cells.size
             report(done, total)
@@ -315,6 +321,13 @@ def _map_level(grid: CellGrid, cells: np.ndarray, evaluate, lower, upper,
         'v_norm': np.concatenate([p.v_norm for p in parts]),
         'spread': np.concatenate([p.spread for p in parts]),
     }
+
+
+def _prefetch(cache: EvaluationCache, grid: CellGrid, cells: np.ndarray, lower,
+              upper) -> Callable[[], None] | None:
+    if not cells.size:
+        return None
+    return lambda: cache.prefetch(centre_designs(grid, cells, lower, upper))
 
 
 def _dominated_cells(f_centre: np.ndarray, ok: np.ndarray, margin: np.ndarray) -> np.ndarray:

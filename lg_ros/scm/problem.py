@@ -16,6 +16,11 @@ class Problem(Protocol):
     ignored. It is only ever called with whole batches, never design by design.
     A problem may also have a `fingerprint` string attribute naming everything that
     changes its answers; checkpoints refuse to resume a different problem.
+
+    A problem whose evaluations run elsewhere (other processes, other machines) may also
+    have `submit(X)`: start evaluating X and return at once an object whose `result()`
+    waits and gives what `evaluate(X)` would. SCM then has designs it will certainly need
+    evaluated while it works out a batch's descent directions (`EvaluationCache.prefetch`).
     """
 
     lower: np.ndarray
@@ -51,6 +56,7 @@ class EvaluationCache:
         self.first_batch_here = 0    # designs in this process's first problem batch
         self.batches = 0
         self.on_batch = on_batch
+        self._prefetched: tuple[np.ndarray, object] | None = None   # (designs, submitted)
 
     @property
     def size(self) -> int:
@@ -109,29 +115,37 @@ class EvaluationCache:
             out[i] = n
         return out
 
+    def prefetch(self, X: np.ndarray) -> None:
+        """Start evaluating the designs of X not stored yet, if the problem can do that in
+        the background (`Problem.submit`); otherwise do nothing. Their results are stored
+        before the next lookup, as not yet reached (like a checkpoint's), so every count
+        stays what it would be without the prefetch, provided that a later lookup asks for
+        each of them: the run's evaluation count is the number of designs stored. At most
+        one prefetch is under way; a new one first stores the last."""
+        submit = getattr(self.problem, 'submit', None)
+        if submit is None:
+            return
+        self._collect_prefetch()
+        X = np.ascontiguousarray(X, dtype=np.float64)
+        Xn = self._unseen(X, [row.tobytes() for row in X])
+        if len(Xn):
+            self._prefetched = (Xn, submit(Xn.copy()))
+
+    def _collect_prefetch(self) -> None:
+        if self._prefetched is not None:
+            Xn, submitted = self._prefetched
+            self._prefetched = None
+            self._add(Xn, *submitted.result(), reached=False)
+
     def evaluate(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Objectives and ok flags of designs X (B, N); only unseen designs reach the problem."""
+        self._collect_prefetch()
         X = np.ascontiguousarray(X, dtype=np.float64)
         self.lookups += len(X)
         keys = [row.tobytes() for row in X]
-        new_rows: dict[bytes, int] = {}
-        for i, key in enumerate(keys):
-            if key not in self._index and key not in new_rows:
-                new_rows[key] = i
-        if new_rows:
-            Xn = X[list(new_rows.values())]
-            F, ok = self.problem.evaluate(Xn.copy())
-            F = np.asarray(F, dtype=float).reshape(len(Xn), -1)
-            ok = np.asarray(ok, dtype=bool).reshape(len(Xn)) & np.all(np.isfinite(F), axis=1)
-            if self.m is not None and F.shape[1] != self.m:
-                raise ValueError(f'problem returned {F.shape[1]} objectives, expected {self.m}')
-            self._store(Xn, F, ok)
-            if not self.batches:
-                self.first_batch_here = len(Xn)
-            self.evaluated_here += len(Xn)
-            self.batches += 1
-            if self.on_batch is not None:
-                self.on_batch(self)
+        Xn = self._unseen(X, keys)
+        if len(Xn):
+            self._add(Xn, *self.problem.evaluate(Xn.copy()))
         rows = np.fromiter((self._index[k] for k in keys), dtype=np.int64, count=len(keys))
         if self._unreached:
             first_time = np.unique(rows[~self._reached[rows]])
@@ -139,6 +153,28 @@ class EvaluationCache:
             self._unreached -= first_time.size
         Fall, okall = self._flat_arrays()
         return Fall[rows], okall[rows]
+
+    def _unseen(self, X: np.ndarray, keys: list[bytes]) -> np.ndarray:
+        """The rows of X not stored yet, each design once, in their first order."""
+        new_rows: dict[bytes, int] = {}
+        for i, key in enumerate(keys):
+            if key not in self._index and key not in new_rows:
+                new_rows[key] = i
+        return X[list(new_rows.values())]
+
+    def _add(self, Xn: np.ndarray, F, ok, reached: bool = True) -> None:
+        """Store what the problem returned for the new designs Xn: one problem batch."""
+        F = np.asarray(F, dtype=float).reshape(len(Xn), -1)
+        ok = np.asarray(ok, dtype=bool).reshape(len(Xn)) & np.all(np.isfinite(F), axis=1)
+        if self.m is not None and F.shape[1] != self.m:
+            raise ValueError(f'problem returned {F.shape[1]} objectives, expected {self.m}')
+        self._store(Xn, F, ok, reached=reached)
+        if not self.batches:
+            self.first_batch_here = len(Xn)
+        self.evaluated_here += len(Xn)
+        self.batches += 1
+        if self.on_batch is not None:
+            self.on_batch(self)
 
     def _flat_arrays(self) -> tuple[np.ndarray, np.ndarray]:
         if getattr(self, '_flat', None) is None or self._flat[0].shape[0] != self.size:

@@ -156,3 +156,39 @@ def test_landing_condition_in_requests(ros, services, gear):
     after = evaluate(ros, ev, designs[:1])
     np.testing.assert_array_equal(np.reshape(after.objectives, (1, 4)),
                                   evaluate_designs(gear, designs[:1]).objectives)
+
+
+def test_a_submitted_batch_is_evaluated_before_its_result_is_asked_for(ros, services, gear):
+    """ServiceEvaluator.submit (what SCM's prefetch calls) returns with the requests out:
+    the simulator evaluates and publishes the designs while the caller does other work."""
+    import time
+
+    from lg_interfaces.msg import DropResult
+    from lg_ros.model import evaluate_designs
+    from lg_ros.nodes.evaluation import ServiceEvaluator
+    from lg_ros.nodes.qos import series_qos
+    first_id = 7_000_000
+    published = set()
+    subscription = ros.node.create_subscription(
+        DropResult, '/landing_gear/drop_result',
+        lambda msg: published.add(msg.drop_id), series_qos())
+    try:
+        deadline = time.monotonic() + 30
+        while not subscription.get_publisher_count():
+            assert time.monotonic() < deadline, 'drop_result never matched'
+            time.sleep(0.01)
+        designs = random_designs(40, seed=11)
+        ids = set(range(first_id, first_id + len(designs)))
+        evaluator = ServiceEvaluator(ros.node, [EVALUATE], request_size=16,
+                                     allocate_ids=lambda n: range(first_id, first_id + n))
+        submitted = evaluator.submit(gear, designs)
+        while not ids <= published:
+            assert time.monotonic() < deadline + 60, f'{len(ids - published)} not published'
+            time.sleep(0.01)
+        got = submitted.result()
+    finally:
+        ros.node.destroy_subscription(subscription)
+    expected = evaluate_designs(gear, designs, 'flexible', 'hybrid')
+    assert got.ok.tolist() == expected.ok.tolist() and expected.ok.any()
+    np.testing.assert_array_equal(got.objectives, expected.objectives)
+    assert got.errors == expected.errors

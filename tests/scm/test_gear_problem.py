@@ -83,3 +83,25 @@ def test_the_constructor_simulates_nothing_and_scm_does_not_export_it(params):
     assert not hasattr(lg_ros.scm, 'GearProblem') and 'GearProblem' not in lg_ros.scm.__all__
     with pytest.raises(LgError, match='baseline objective'):
         GearProblem(params, [0.0, -0.5, 4e7, 1.5])
+
+
+def test_a_problem_submits_only_with_a_background_evaluation(params):
+    from lg_ros.deferred import Deferred
+    from lg_ros.model import evaluate_designs
+    sent = []
+
+    def submit_batch(gear, designs, model, tire_model):
+        sent.append(np.array(designs))
+        return Deferred(lambda: evaluate_designs(gear, designs, model, tire_model))
+
+    plain = GearProblem.from_baseline_drop(params)
+    assert not hasattr(plain, 'submit')    # evaluated on demand: SCM has nothing to prefetch
+    early = GearProblem.from_baseline_drop(params, submit_batch=submit_batch)
+    X = np.array([DESIGN_LOWER, 0.5 * (DESIGN_LOWER + DESIGN_UPPER)])
+    submitted = early.submit(X)
+    assert len(sent) == 1 and np.array_equal(sent[0], X)
+    F, ok = submitted.result()
+    F_plain, ok_plain = plain.evaluate(X)
+    assert np.array_equal(F, F_plain) and np.array_equal(ok, ok_plain)
+    np.testing.assert_array_equal(early.describe(X)['F1'], plain.describe(X)['F1'])
+    assert len(sent) == 1                  # describe found what the submit brought back

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from lg_ros.deferred import Deferred
 from lg_ros.errors import ConfigError
 from lg_ros.scm import PERIODIC, SINK, non_dominated, optimise
 from lg_ros.scm.checkpoint import read as read_checkpoint
@@ -181,6 +182,66 @@ def test_a_resumed_run_counts_evaluations_and_hits_like_an_undisturbed_one(
     assert resumed.n_resumed == saved and resumed.n_evaluated_here == reference.n_evaluations - saved
     # the batch the kill interrupted is the first one simulated again
     assert resumed.n_in_flight == len(p.calls[0]) > 0 and reference.n_in_flight == 0
+
+
+class InBackground:
+    """A problem that also evaluates in the background (`Problem.submit`): the work waits
+    for `result()`, as a remote simulator's answers come later."""
+
+    def __init__(self, *args) -> None:
+        super().__init__(*args)
+        self.submitted: list[np.ndarray] = []
+
+    def submit(self, X):
+        X = np.array(X)
+        self.submitted.append(X)
+        return Deferred(lambda: self.evaluate(X))
+
+
+class Submitting(InBackground, TwoPoints):
+    pass
+
+
+def _without_times(reports):
+    return [dataclasses.replace(r, elapsed=0.0) for r in reports]
+
+
+def test_prefetching_changes_when_designs_are_asked_for_and_nothing_else():
+    plain, early = TwoPoints(), Submitting()
+    seen_plain, seen_early = [], []
+    a = optimise(plain, 10, levels=1, batch_size=16, progress=seen_plain.append)
+    b = optimise(early, 10, levels=1, batch_size=16, progress=seen_early.append)
+    # every level but its last batch prefetches the next batch's centres
+    assert len(early.submitted) >= 5
+    centres = {row.tobytes() for lv in b.levels for row in lv.centre_x}
+    assert all(row.tobytes() in centres for X in early.submitted for row in X)
+    evaluated = [row.tobytes() for X in early.calls for row in X]
+    assert len(set(evaluated)) == len(evaluated) == b.n_evaluations
+    assert set(evaluated) == {row.tobytes() for X in plain.calls for row in X}
+    assert np.array_equal(a.pareto_x, b.pareto_x) and np.array_equal(a.pareto_f, b.pareto_f)
+    assert (a.n_evaluations, a.n_cache_hits) == (b.n_evaluations, b.n_cache_hits)
+    assert _without_times(seen_plain) == _without_times(seen_early)
+    assert ([dataclasses.replace(h, wall_time=0.0) for h in a.history]
+            == [dataclasses.replace(h, wall_time=0.0) for h in b.history])
+
+
+class SubmittingDiesAfter(InBackground, DiesAfter):
+    """DiesAfter with a prefetch perhaps in flight when it dies."""
+
+
+@pytest.mark.parametrize('batches_before_kill', [2, 5])
+def test_a_prefetching_run_resumes_to_the_same_answer(tmp_path, batches_before_kill):
+    reference = optimise(TwoPoints(), 10, levels=1, batch_size=16)
+    ck = tmp_path / 'run.ckpt'
+    with pytest.raises(Interrupted):
+        optimise(SubmittingDiesAfter(batches_before_kill), 10, levels=1, batch_size=16,
+                 checkpoint=str(ck))
+    resumed = optimise(SubmittingDiesAfter(10 ** 9), 10, levels=1, batch_size=16,
+                       checkpoint=str(ck))   # the same problem type: the checkpoint fits
+    assert resumed.n_resumed > 0
+    assert np.array_equal(resumed.pareto_x, reference.pareto_x)
+    assert (resumed.n_evaluations, resumed.n_cache_hits) == (reference.n_evaluations,
+                                                             reference.n_cache_hits)
 
 
 @pytest.mark.parametrize('kill_after_level1_lines', [0, 3])

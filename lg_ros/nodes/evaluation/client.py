@@ -1,7 +1,8 @@
 """`evaluate_designs` over the EvaluateDesigns services of one or more simulators.
 
 `ServiceEvaluator` has the signature and result of `lg_ros.model.evaluate_designs`, so
-`GearProblem.from_baseline_drop(..., evaluate_batch=...)` runs unchanged over ROS. Each batch
+`GearProblem.from_baseline_drop(..., evaluate_batch=...)` runs unchanged over ROS; its
+`submit` sends a batch and returns at once (`submit_batch=`, for SCM's prefetch). Each batch
 is cut into requests of at most `request_size` designs, dealt to every live simulator in
 proportion to its measured designs/s. While no simulator is up the evaluator waits and
 says so, and never gives up on its own. It blocks the calling thread on futures that an
@@ -28,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lg_ros.deferred import Deferred
 from lg_ros.errors import LgError
 from lg_ros.model import METRIC_NAMES, Evaluation
 from lg_ros.nodes.evaluation.discovery import RestartWatch, discover_evaluate_services
@@ -114,45 +116,47 @@ class ServiceEvaluator:
     # GearProblem calls this exactly like lg_ros.model.evaluate_designs.
     def __call__(self, params, designs, model: str = 'flexible',
                  tire_model: str | None = None) -> Evaluation:
-        designs = np.ascontiguousarray(designs, dtype=float).reshape(-1, 4)
-        n = len(designs)
-        objectives = np.full((n, 4), np.nan)
-        metrics = np.full((n, len(METRIC_NAMES)), np.nan)
-        ok = np.zeros(n, dtype=bool)
-        bottomed = np.zeros(n, dtype=bool)
-        errors = [''] * n
-        ids = np.asarray(self._allocate_ids(n) if self._allocate_ids else [], dtype=np.int64)
-        attempts = np.zeros(n, dtype=int)
-        suspect = np.zeros(n, dtype=bool)   # was in a request its simulator died or hung on
-        pending = np.arange(n)
-        while pending.size:
-            live = self._wait_for_simulators()
-            calls = self._send(live, pending, suspect, designs, ids, model, tire_model or '',
-                               float(params.V0))
+        return self.submit(params, designs, model, tire_model).result()
+
+    def submit(self, params, designs, model: str = 'flexible',
+               tire_model: str | None = None) -> Deferred[Evaluation]:
+        """Send the requests for `designs` and return at once (once a simulator is up);
+        `result()` waits for the answers, re-sending what is lost, and gives the Evaluation.
+        Call nothing else on this evaluator until then: a lost simulator's queue is taken
+        to hold this evaluation's requests only."""
+        rows = _Rows(np.ascontiguousarray(designs, dtype=float).reshape(-1, 4),
+                     model, tire_model or '', float(params.V0))
+        rows.ids = np.asarray(self._allocate_ids(rows.n) if self._allocate_ids else [],
+                              dtype=np.int64)
+        if not rows.n:
+            return Deferred(rows.evaluation)
+        calls = self._send(self._wait_for_simulators(), np.arange(rows.n), rows)
+        return Deferred(lambda: self._finish(rows, calls))
+
+    def _finish(self, rows: '_Rows', calls) -> Evaluation:
+        while True:
             failed = []
-            for (sim, rows, future, sent), charged in self._collect(calls):
+            for (sim, where, future, sent), charged in self._collect(calls):
                 response = future.result() if future.done() else None
-                if response is not None and self._store(response, rows, objectives, metrics,
-                                                        ok, bottomed, errors):
-                    sim.observe(len(rows), time.monotonic() - sent)
-                    self.shares[sim.service] += len(rows)
+                if response is not None and self._store(response, where, rows):
+                    sim.observe(len(where), time.monotonic() - sent)
+                    self.shares[sim.service] += len(where)
                     continue
                 self.probation.fail(sim)
                 if response is not None or charged:   # requests queued behind are not
-                    attempts[rows] += 1
-                    suspect[rows] |= response is None
-                failed.append(rows)
+                    rows.attempts[where] += 1
+                    rows.suspect[where] |= response is None
+                failed.append(where)
             pending = np.concatenate(failed) if failed else np.zeros(0, dtype=int)
-            for i in pending[attempts[pending] > self.retries]:
-                errors[i] = (f'no simulator answered in {self.retries + 1} attempts: '
-                             + ('each simulator it was sent to died or went silent on it'
-                                if suspect[i] else 'the answers were malformed'))
-            pending = pending[attempts[pending] <= self.retries]
+            for i in pending[rows.attempts[pending] > self.retries]:
+                rows.errors[i] = (f'no simulator answered in {self.retries + 1} attempts: '
+                                  + ('each simulator it was sent to died or went silent on it'
+                                     if rows.suspect[i] else 'the answers were malformed'))
+            pending = pending[rows.attempts[pending] <= self.retries]
             self.resent += pending.size
-        return Evaluation(objectives=objectives, ok=ok, errors=errors,
-                          metrics={name: metrics[:, j] for j, name in enumerate(METRIC_NAMES)},
-                          bottomed=bottomed,
-                          designs=designs, model=model, tire_model=tire_model or '')
+            if not pending.size:
+                return rows.evaluation()
+            calls = self._send(self._wait_for_simulators(), pending, rows)
 
     # -- simulators ---------------------------------------------------------------------
     def _live(self) -> list[Simulator]:
@@ -179,9 +183,10 @@ class ServiceEvaluator:
         return live
 
     # -- requests -----------------------------------------------------------------------
-    def _send(self, live, pending, suspect, designs, ids, model, tire, gas_volume):
+    def _send(self, live, pending, rows: '_Rows'):
         """Requests of at most request_size rows, dealt in proportion to speed; suspect
         rows go first, one per request."""
+        suspect, designs, ids = rows.suspect, rows.designs, rows.ids
         calls = []
         pending = np.concatenate([pending[suspect[pending]], pending[~suspect[pending]]])
         shares = proportional_split(len(pending), [s.designs_per_s for s in live])
@@ -193,16 +198,16 @@ class ServiceEvaluator:
             alone = int(suspect[mine].sum())
             chunks = [mine[i:i + 1] for i in range(alone)] + [
                 mine[lo:lo + self.request_size] for lo in range(alone, share, self.request_size)]
-            for rows in chunks:
+            for where in chunks:
                 request = self._srv.Request(
-                    designs=designs[rows].ravel().tolist(), n_designs=len(rows), model=model,
-                    tire_model=tire, gas_volume=gas_volume,
-                    drop_ids=ids[rows].tolist() if ids.size else [])
+                    designs=designs[where].ravel().tolist(), n_designs=len(where),
+                    model=rows.model, tire_model=rows.tire_model, gas_volume=rows.gas_volume,
+                    drop_ids=ids[where].tolist() if ids.size else [])
                 future = sim.client.call_async(request)
                 future.add_done_callback(self._notify)
                 self._deadlines[future] = time.monotonic() + request_deadline(
                     len(calls) - first + 1, self.timeout)
-                calls.append((sim, rows, future, time.monotonic()))
+                calls.append((sim, where, future, time.monotonic()))
             start += share
         return calls
 
@@ -257,21 +262,46 @@ class ServiceEvaluator:
                     if not any(call[2].done() for call in waiting):
                         self._wake.wait(0.05)
 
-    def _store(self, response, rows, objectives, metrics, ok, bottomed, errors) -> bool:
-        n = len(rows)
+    def _store(self, response, where, rows: '_Rows') -> bool:
+        n = len(where)
         names = list(response.metric_names)
         if (len(response.objectives) != 4 * n or len(response.ok) != n
                 or len(response.bottomed) != n or len(response.error) != n
                 or len(response.metrics) != n * len(names)):
             self._log.error('malformed EvaluateDesigns response; re-sending its designs')
             return False
-        objectives[rows] = np.reshape(response.objectives, (n, 4))
-        ok[rows] = response.ok
-        bottomed[rows] = response.bottomed
-        for i, err in zip(rows, response.error):
-            errors[i] = err
+        rows.objectives[where] = np.reshape(response.objectives, (n, 4))
+        rows.ok[where] = response.ok
+        rows.bottomed[where] = response.bottomed
+        for i, err in zip(where, response.error):
+            rows.errors[i] = err
         table = np.reshape(response.metrics, (n, len(names)))
         for j, name in enumerate(METRIC_NAMES):
             if name in names:
-                metrics[rows, j] = table[:, names.index(name)]
+                rows.metrics[where, j] = table[:, names.index(name)]
         return True
+
+
+class _Rows:
+    """One evaluation's designs and what has come back for them so far."""
+
+    def __init__(self, designs: np.ndarray, model: str, tire_model: str,
+                 gas_volume: float) -> None:
+        n = self.n = len(designs)
+        self.designs, self.model, self.tire_model = designs, model, tire_model
+        self.gas_volume = gas_volume
+        self.ids = np.zeros(0, dtype=np.int64)     # drop ids, when the evaluator names them
+        self.objectives = np.full((n, 4), np.nan)
+        self.metrics = np.full((n, len(METRIC_NAMES)), np.nan)
+        self.ok = np.zeros(n, dtype=bool)
+        self.bottomed = np.zeros(n, dtype=bool)
+        self.errors = [''] * n
+        self.attempts = np.zeros(n, dtype=int)
+        self.suspect = np.zeros(n, dtype=bool)   # was in a request its simulator died or hung on
+
+    def evaluation(self) -> Evaluation:
+        return Evaluation(objectives=self.objectives, ok=self.ok, errors=self.errors,
+                          metrics={name: self.metrics[:, j]
+                                   for j, name in enumerate(METRIC_NAMES)},
+                          bottomed=self.bottomed, designs=self.designs, model=self.model,
+                          tire_model=self.tire_model)
