@@ -22,13 +22,18 @@ def nodes(tmp_path_factory):
     cwd = os.getcwd()
     os.chdir(tmp_path_factory.mktemp('param_fuzz'))   # the recorder's bags/ goes here
     try:
-        with rclpy_context(private_domain_id()) as (context, _):
+        with (rclpy_context(private_domain_id()) as (context, _),
+              pytest.MonkeyPatch.context() as mp):
+            from lg_ros.nodes import recorder_node
             from lg_ros.nodes.optimiser_node import OptimiserNode
-            from lg_ros.nodes.recorder_node import RecorderNode
             from lg_ros.nodes.simulator_node import SimulatorNode
+            # Built in this process, the recorder would put every thread of the test run
+            # (and every node process it starts later) at nice 10 under SCHED_IDLE;
+            # tests/ros/test_recorder.py checks that on a recorder process of its own.
+            mp.setattr(recorder_node, 'lower_priority', lambda increment, idle: None)
             built = {'simulator': SimulatorNode(context=context),
                      'optimiser': OptimiserNode(context=context),
-                     'recorder': RecorderNode(context=context)}
+                     'recorder': recorder_node.RecorderNode(context=context)}
             yield built
             for node in built.values():
                 node.destroy_node()
