@@ -22,6 +22,9 @@ from support import REPO, child_pythonpath, scm_reference
 from support.ros_helpers import wait_for
 
 SCM = 'divisions: 4\nlevels: 0\nfd_scheme: forward\nbatch_size: 64\nknee_k: 2\n'
+# 8^4 cells, 64 batches: a Ctrl-C sent at the first checkpoint lands seconds before the run
+# could end, where the rest of SCM's 4 batches can pass before the pipeline handles it.
+SCM_LONG = SCM.replace('divisions: 4', 'divisions: 8')
 RUN = 'killed'
 pytestmark = pytest.mark.timeout(300)
 
@@ -29,11 +32,12 @@ pytestmark = pytest.mark.timeout(300)
 class Pipeline:
     """One `lg pipeline` process, its node processes (its children) and its files."""
 
-    def __init__(self, tmp: Path, run_name: str = RUN, *args: str, **settings) -> None:
+    def __init__(self, tmp: Path, run_name: str = RUN, *args: str, scm_yaml: str = SCM,
+                 **settings) -> None:
         self.tmp, self.run_name = tmp, run_name
         self.bags = tmp / 'bags'
         scm, optimiser, config = tmp / 'scm.yaml', tmp / 'optimiser.yaml', tmp / 'pipeline.yaml'
-        scm.write_text(SCM)
+        scm.write_text(scm_yaml)
         params = yaml.safe_load((REPO / 'config' / 'optimiser.yaml').read_text())
         params['/**']['ros__parameters'].update(request_size=8, publish_drops=False)
         optimiser.write_text(yaml.safe_dump(params))
@@ -132,8 +136,8 @@ class Pipeline:
 def pipeline(tmp_path):
     started: list[Pipeline] = []
 
-    def start(*args, run_name: str = RUN, **settings) -> Pipeline:
-        started.append(Pipeline(tmp_path, run_name, *args, **settings))
+    def start(*args, run_name: str = RUN, scm_yaml: str = SCM, **settings) -> Pipeline:
+        started.append(Pipeline(tmp_path, run_name, *args, scm_yaml=scm_yaml, **settings))
         return started[-1]
 
     yield start
@@ -245,9 +249,10 @@ def test_the_recorder_killed_stops_the_run_resumable(pipeline) -> None:
 
 def test_ctrl_c_stops_cleanly_with_an_indexed_bag_and_the_state_kept(pipeline) -> None:
     """(The success path of --resume-from is tests/ros/test_pipeline_resume.py.)"""
-    p = pipeline()
+    p = pipeline(scm_yaml=SCM_LONG)
     wait_for(lambda: p.checkpoint.exists() or p.proc.poll() is not None, 240,
              'the first checkpoint\n' + p.output(), poll=0.01)
+    assert p.proc.poll() is None, p.output()
     p.started = p.nodes()
     p.proc.send_signal(signal.SIGINT)
     code = p.wait()
