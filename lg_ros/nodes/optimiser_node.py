@@ -249,7 +249,7 @@ class OptimiserNode(Node):
         config = load_scm_config(path, config_yaml or None)
         gear_file = self.settings.gear_config or config.gear_config or None
         gear = load_gear_params(gear_file)
-        self._last_progress = ScmProgress(levels=config.levels + 1)
+        self._last_progress = ScmProgress(levels=config.levels + 1, stage='map')
         self._publish_progress('running', feedback)
         # Building the problem simulates the baseline once (its objectives normalise SCM's):
         # a DropResult of its own in the bag, which SCM's evaluation count does not include.
@@ -359,7 +359,7 @@ class OptimiserNode(Node):
                           cells_done=progress.cells_done, cells_total=progress.cells_total,
                           evaluations=progress.evaluations, cache_hits=progress.cache_hits,
                           pareto_candidates=progress.candidates, elapsed=progress.elapsed,
-                          status='running')
+                          status='running', stage=progress.stage)
         self._last_progress = msg
         self._emit(msg, feedback)
 
@@ -372,7 +372,7 @@ class OptimiserNode(Node):
         msg = ScmProgress(level=last.level, levels=last.levels, cells_done=last.cells_done,
                           cells_total=last.cells_total, evaluations=last.evaluations,
                           cache_hits=last.cache_hits, pareto_candidates=last.pareto_candidates,
-                          elapsed=last.elapsed, status=status)
+                          elapsed=last.elapsed, status=status, stage=last.stage)
         for name, value in fields.items():
             setattr(msg, name, int(value))
         self._emit(msg, feedback)

@@ -152,7 +152,7 @@ def _optimise(client: GoalClient, supervisor: Supervisor, options: PipelineOptio
     def show(feedback_msg) -> None:
         p = feedback_msg.feedback.progress
         bar.show(p.level, p.levels, p.cells_done, p.cells_total,
-                 f'{p.evaluations} drops, {p.status}')
+                 f'{p.evaluations} drops, {p.status}', p.stage or 'map')
     goal = Optimise.Goal(config_path=str(options.scm_config or ''),
                          config_yaml=options.scm_yaml())
     try:

@@ -238,6 +238,21 @@ def test_pareto_set_in_the_bag_is_the_action_result(bag, pipeline_run):
     assert progress[-1].evaluations == pipeline_run.result.evaluations
 
 
+def test_progress_names_the_polish_whose_counts_are_drops(bag):
+    """After the cell levels the polish reports its drops against its budget: a consumer
+    tells those counts from cells by `stage`."""
+    progress = [msg for _, msg in bag['messages']['/landing_gear/scm/progress']]
+    stages = [msg.stage for msg in progress]
+    assert stages[0] == 'map' and 'polish' in stages, stages
+    first = stages.index('polish')
+    assert set(stages[:first]) == {'map'} and set(stages[first:]) == {'polish'}, stages
+    polish = progress[first:]
+    assert len({msg.cells_total for msg in polish}) == 1          # the budget
+    done = [msg.cells_done for msg in polish]
+    assert done == sorted(done) and done[-1] <= polish[0].cells_total
+    assert polish[-1].evaluations - progress[first - 1].evaluations == done[-1]
+
+
 def plain(value):
     """A decoded message (rosbags or mcap_ros2) as nested Python values, for comparison."""
     if dataclasses.is_dataclass(value):   # ROS fields are lower case, constants upper case

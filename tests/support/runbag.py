@@ -161,7 +161,7 @@ def write_bag(run: Run, path: Path, omit: tuple[str, ...] = (),
                 header=header(clock_ns), level=p.level, levels=p.n_levels,
                 cells_done=p.cells_done, cells_total=p.cells_total, evaluations=p.evaluations,
                 cache_hits=p.cache_hits, pareto_candidates=p.candidates, elapsed=p.elapsed,
-                status='running'), clock_ns)
+                status='running', stage=p.stage), clock_ns)
         for (drop_id, design, F, ok), metrics in zip(run.evaluations, run.evaluation_metrics):
             put('drop_result', _result_msg(T, header(clock_ns), drop_id, design, 'flexible',
                                            'hybrid', F, metrics, ok, False, ''), clock_ns)
@@ -170,7 +170,8 @@ def write_bag(run: Run, path: Path, omit: tuple[str, ...] = (),
             header=header(clock_ns), level=last.level, levels=last.n_levels,
             cells_done=last.cells_done, cells_total=last.cells_total,
             evaluations=last.evaluations, cache_hits=last.cache_hits,
-            pareto_candidates=last.candidates, elapsed=last.elapsed, status='done'), clock_ns)
+            pareto_candidates=last.candidates, elapsed=last.elapsed, status='done',
+            stage=last.stage), clock_ns)
         knee_flags = np.zeros(len(run.pareto_x), bool)
         knee_flags[run.knee] = True
         put('pareto', T['lg_interfaces/msg/ParetoSet'](
