@@ -225,6 +225,10 @@ class OptimiserNode(Node):
                 result.success = True
             except EvaluationCancelled as exc:
                 result.message = f'cancelled: {exc}'
+                kept = ('no checkpoint is kept (checkpoint: none)' if self.checkpoint is None
+                        else f'{self.checkpoint} keeps what was evaluated; the same run_name '
+                             'resumes from it')
+                self.get_logger().warning(f'optimisation stopped ({exc}); {kept}')
                 self._publish_progress('failed', feedback)
             except (LgError, OSError, ValueError) as exc:
                 result.message = str(exc)

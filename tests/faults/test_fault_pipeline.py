@@ -260,6 +260,9 @@ def test_ctrl_c_stops_cleanly_with_an_indexed_bag_and_the_state_kept(pipeline) -
     assert 'closed and indexed; the optimiser state is kept in' in p.output(), p.output()[-3000:]
     assert f'--resume-from {RUN}' in p.output()
     assert (p.bag / 'metadata.yaml').is_file() and p.checkpoint.is_file()
+    assert re.search(rf'optimisation stopped \(cancelled [^)]*\); {re.escape(str(p.checkpoint))} '
+                     'keeps what was evaluated', p.node_log('optimiser')), \
+        p.node_log('optimiser')[-3000:]
     read_bag(p.bag)                                # indexed as closed: no repair needed
     p.assert_no_node_left()
 
