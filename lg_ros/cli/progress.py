@@ -4,6 +4,9 @@ from __future__ import annotations
 import sys
 
 
+_STAGE_NAMES = {'polish': 'SCM polish', 'drops': 'publishing drops'}
+
+
 class LevelProgressBar:
     """One bar per SCM level over its cells; a new level closes the last bar."""
 
@@ -14,7 +17,8 @@ class LevelProgressBar:
 
     def show(self, level: int, levels: int, cells_done: int, cells_total: int,
              status: str, stage: str = 'map') -> None:
-        """stage 'polish': the bar counts the polish's evaluations against its budget."""
+        """stage 'polish': the bar counts the polish's evaluations against its budget;
+        'drops': the full drops published after the run."""
         if not self.enabled:
             return
         from tqdm import tqdm
@@ -24,8 +28,7 @@ class LevelProgressBar:
             self.level = key
             self.bar = tqdm(total=max(1, cells_total), file=sys.stderr, dynamic_ncols=True,
                             unit='cell' if stage == 'map' else 'drop',
-                            desc=(f'SCM level {level + 1}/{max(1, levels)}' if stage == 'map'
-                                  else 'SCM polish'))
+                            desc=_STAGE_NAMES.get(stage, f'SCM level {level + 1}/{max(1, levels)}'))
         self.bar.total = max(self.bar.total, cells_total, cells_done)
         self.bar.n = cells_done
         self.bar.set_postfix_str(status, refresh=False)

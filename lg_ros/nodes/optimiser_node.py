@@ -295,7 +295,8 @@ class OptimiserNode(Node):
         self.get_logger().info(f'Pareto set: {len(scm.pareto_x)} points, {knee.sum()} knee; '
                                f'{scm.n_evaluations} evaluations, {scm.n_cache_hits} cache hits')
         if self.settings.publish_drops:
-            run_config['drops'].update(self._publish_drops(problem, config, scm.pareto_x, knee))
+            run_config['drops'].update(self._publish_drops(problem, config, scm.pareto_x, knee,
+                                                             feedback))
         run_config['result'] = {'evaluations': int(scm.n_evaluations),
                                 'evaluated_here': int(scm.n_evaluated_here),
                                 'cache_hits': int(scm.n_cache_hits),
@@ -308,18 +309,29 @@ class OptimiserNode(Node):
         self._publish_progress('done', feedback, evaluations=scm.n_evaluations,
                                cache_hits=scm.n_cache_hits)
 
-    def _publish_drops(self, problem, config, designs, knee) -> dict:
-        """Full drops in the bag: both baselines (the gear as loaded) and each knee design."""
+    def _publish_drops(self, problem, config, designs, knee, feedback) -> dict:
+        """Full drops in the bag: both baselines (the gear as loaded) and each knee design.
+        Progress goes out under stage 'drops', counting them (each takes seconds)."""
         Tf = problem.params.Tf
+        knee_indices = np.flatnonzero(knee)
+        progress = self._last_progress      # what every later report copies
+        progress.stage, progress.cells_done, progress.cells_total = \
+            'drops', 0, 2 + len(knee_indices)
+        self._publish_progress('running', feedback)
+
+        def run(design, model: str, tire: str, gas_volume: float) -> int:
+            drop_id = self._run_drop(design, model, tire, gas_volume, Tf)
+            progress.cells_done += 1
+            self._publish_progress('running', feedback)
+            return drop_id
         drops = {
-            'conventional_baseline': self._run_drop(problem.baseline_design, *CONVENTIONAL,
-                                                    0.0, Tf),
-            'improved_baseline': self._run_drop(problem.baseline_design, *IMPROVED, 0.0, Tf),
+            'conventional_baseline': run(problem.baseline_design, *CONVENTIONAL, 0.0),
+            'improved_baseline': run(problem.baseline_design, *IMPROVED, 0.0),
             'knee': {},
         }
-        for index in np.flatnonzero(knee):
-            drops['knee'][int(index)] = self._run_drop(
-                designs[index], problem.model, problem.tire_model, config.gas_volume, Tf)
+        for index in knee_indices:
+            drops['knee'][int(index)] = run(designs[index], problem.model, problem.tire_model,
+                                            config.gas_volume)
         return drops
 
     def _evaluate_batch(self, params, designs, model: str = 'flexible',

@@ -238,19 +238,26 @@ def test_pareto_set_in_the_bag_is_the_action_result(bag, pipeline_run):
     assert progress[-1].evaluations == pipeline_run.result.evaluations
 
 
-def test_progress_names_the_polish_whose_counts_are_drops(bag):
-    """After the cell levels the polish reports its drops against its budget: a consumer
-    tells those counts from cells by `stage`."""
+def test_progress_names_the_polish_and_the_published_drops(bag):
+    """After the cell levels the polish reports its drops against its budget, then the
+    full drops are counted as they are published: a consumer tells those counts from
+    cells by `stage`."""
     progress = [msg for _, msg in bag['messages']['/landing_gear/scm/progress']]
     stages = [msg.stage for msg in progress]
-    assert stages[0] == 'map' and 'polish' in stages, stages
-    first = stages.index('polish')
-    assert set(stages[:first]) == {'map'} and set(stages[first:]) == {'polish'}, stages
-    polish = progress[first:]
+    assert stages[0] == 'map' and 'polish' in stages and 'drops' in stages, stages
+    first, published = stages.index('polish'), stages.index('drops')
+    assert set(stages[:first]) == {'map'} and set(stages[first:published]) == {'polish'} \
+        and set(stages[published:]) == {'drops'}, stages
+    polish = progress[first:published]
     assert len({msg.cells_total for msg in polish}) == 1          # the budget
     done = [msg.cells_done for msg in polish]
     assert done == sorted(done) and done[-1] <= polish[0].cells_total
     assert polish[-1].evaluations - progress[first - 1].evaluations == done[-1]
+    drops, n = progress[published:], len(published_drops(bag))
+    assert {msg.cells_total for msg in drops} == {n}
+    running = [msg.cells_done for msg in drops if msg.status == 'running']
+    assert running == list(range(n + 1)), running              # one report per drop
+    assert drops[-1].status == 'done' and drops[-1].cells_done == n
 
 
 def plain(value):

@@ -1,6 +1,7 @@
 """`lg optimise` end to end on the gear (a shrunken quick config), and its bad-input paths."""
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -83,3 +84,17 @@ def test_checkpoint_of_other_settings_is_refused(run, tmp_path):
     proc = _lg('optimise', '--config', 'config/scm_quick.yaml', '--checkpoint',
                str(out / 'ck.ckpt'), '--out', str(tmp_path), '--no-progress', timeout=120)
     assert proc.returncode == 2 and 'different settings' in proc.stderr
+
+
+def test_the_bar_names_each_stage_and_starts_a_new_bar_for_it(capsys):
+    from lg_ros.cli.progress import LevelProgressBar
+    bar = LevelProgressBar(enabled=True)
+    bar.show(0, 2, 5, 10, 'running')
+    bar.show(1, 2, 50, 100, 'running')
+    bar.show(1, 2, 300, 3000, 'running', 'polish')
+    bar.show(1, 2, 1, 17, 'running', 'drops')
+    bar.close()
+    err = capsys.readouterr().err
+    for name, count in [('SCM level 1/2', '5/10'), ('SCM level 2/2', '50/100'),
+                        ('SCM polish', '300/3000'), ('publishing drops', '1/17')]:
+        assert re.search(rf'{re.escape(name)}.*{count}', err), (name, err)
