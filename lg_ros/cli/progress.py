@@ -8,7 +8,8 @@ _STAGE_NAMES = {'polish': 'SCM polish', 'drops': 'publishing drops'}
 
 
 class LevelProgressBar:
-    """One bar per SCM level over its cells; a new level closes the last bar."""
+    """One bar per SCM level over its cells, then one per later stage (the polish, the
+    published drops); a new level or stage closes the last bar."""
 
     def __init__(self, enabled: bool) -> None:
         self.enabled = enabled
@@ -28,7 +29,8 @@ class LevelProgressBar:
             self.level = key
             self.bar = tqdm(total=max(1, cells_total), file=sys.stderr, dynamic_ncols=True,
                             unit='cell' if stage == 'map' else 'drop',
-                            desc=_STAGE_NAMES.get(stage, f'SCM level {level + 1}/{max(1, levels)}'))
+                            desc=_STAGE_NAMES.get(stage,
+                                                  f'SCM level {level + 1}/{max(1, levels)}'))
         self.bar.total = max(self.bar.total, cells_total, cells_done)
         self.bar.n = cells_done
         self.bar.set_postfix_str(status, refresh=False)

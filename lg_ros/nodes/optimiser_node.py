@@ -313,25 +313,19 @@ class OptimiserNode(Node):
         """Full drops in the bag: both baselines (the gear as loaded) and each knee design.
         Progress goes out under stage 'drops', counting them (each takes seconds)."""
         Tf = problem.params.Tf
-        knee_indices = np.flatnonzero(knee)
+        knee_drops: dict[int, int] = {}
+        drops = {'conventional_baseline': None, 'improved_baseline': None, 'knee': knee_drops}
+        runs = [(drops, 'conventional_baseline', problem.baseline_design, *CONVENTIONAL, 0.0),
+                (drops, 'improved_baseline', problem.baseline_design, *IMPROVED, 0.0)]
+        runs += [(knee_drops, int(i), designs[i], problem.model, problem.tire_model,
+                  config.gas_volume) for i in np.flatnonzero(knee)]
         progress = self._last_progress      # what every later report copies
-        progress.stage, progress.cells_done, progress.cells_total = \
-            'drops', 0, 2 + len(knee_indices)
+        progress.stage, progress.cells_done, progress.cells_total = 'drops', 0, len(runs)
         self._publish_progress('running', feedback)
-
-        def run(design, model: str, tire: str, gas_volume: float) -> int:
-            drop_id = self._run_drop(design, model, tire, gas_volume, Tf)
+        for where, name, design, model, tire, gas_volume in runs:
+            where[name] = self._run_drop(design, model, tire, gas_volume, Tf)
             progress.cells_done += 1
             self._publish_progress('running', feedback)
-            return drop_id
-        drops = {
-            'conventional_baseline': run(problem.baseline_design, *CONVENTIONAL, 0.0),
-            'improved_baseline': run(problem.baseline_design, *IMPROVED, 0.0),
-            'knee': {},
-        }
-        for index in knee_indices:
-            drops['knee'][int(index)] = run(designs[index], problem.model, problem.tire_model,
-                                            config.gas_volume)
         return drops
 
     def _evaluate_batch(self, params, designs, model: str = 'flexible',
