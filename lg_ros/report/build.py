@@ -189,7 +189,8 @@ def _fig3(run: RunBag, selection: Selection, conventional: Conventional | None,
                                'force')) is not None:
         return why
     return CurvesInput((
-        fg.Curve('improved model (flexible + hybrid tire)', base.tire['t'], base.tire['force']),
+        fg.Curve(f'improved model (flexible + hybrid tire), drop {selection.improved.drop_id}',
+                 base.tire['t'], base.tire['force']),
         fg.Curve(f'conventional model (two-mass + linear tire), {conventional.source}',
                  conventional.t, conventional.force, '--')),
         'time since touchdown [s]', 'vertical ground force [N]')
