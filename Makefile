@@ -78,9 +78,12 @@ run: install node
 	  --out bags/$(RUN_NAME)-nasa_tmx3561_calibrated.yaml --report out/reports/$(RUN_NAME)/validation
 	$(BIN)/lg report bags/$(RUN_NAME)
 
+# The tests that assert wall times, heartbeats or hang detection (marked serial) run alone,
+# after the rest has run on two workers (tests/conftest.py).
 test: install node
 	$(BIN)/python -c '$(WARM_UP)'
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile --no-loadscope-reorder -m 'not serial'
+	$(BIN)/python -m pytest -m serial
 
 bench: install
 	for b in bench/bench_*.py; do $(BIN)/python $$b || exit 1; done

@@ -47,6 +47,7 @@
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-pytest-timeout</test_depend>
+  <test_depend>python3-pytest-xdist</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>mcap-ros2-support</test_depend>  <!-- pip: mcap-ros2-support (the tests' independent decoder; a key rosdep installs with pip) -->
   <!-- No rosdep key:

@@ -15,12 +15,14 @@ starts). Each process's stdout and stderr go to one log file.
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import random
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -47,19 +49,47 @@ def executable(name: str) -> Path:
 
 
 def private_domain_id() -> int:
-    """A ROS_DOMAIN_ID (1..200) that no DDS participant on this host is using right now.
+    """A ROS_DOMAIN_ID (1..200) that no DDS participant on this host is using right now,
+    reserved for this process's lifetime against other lg_ros processes on the host.
 
     Two graphs on one domain see each other's services and topics: a run would evaluate
     on, and record, another run's simulators. A Fast DDS participant of domain d binds UDP
     port 7410 + 250*d + 2*i (i = its participant index), so a domain whose first ports are
-    all free has nobody on it. A random order keeps concurrent pickers apart.
+    all free has nobody on it. Its nodes bind those ports only seconds later, so a run
+    started meanwhile would see the domain free too: the reservation (an advisory lock on
+    a file per domain, released by the kernel when the process exits) closes that window.
     """
     candidates = list(range(1, 201))
     random.SystemRandom().shuffle(candidates)
     for domain in candidates:
-        if all(_udp_port_free(7410 + 250 * domain + k) for k in range(0, 16, 2)):
+        if (all(_udp_port_free(7410 + 250 * domain + k) for k in range(0, 16, 2))
+                and _reserve(domain)):
             return domain
     raise LgError('every ROS_DOMAIN_ID from 1 to 200 has DDS participants on this host')
+
+
+_RESERVED: dict[int, int] = {}   # domain -> the open file whose lock reserves it
+
+
+def _reserve(domain: int) -> bool:
+    if domain in _RESERVED:
+        return False
+    path = Path(tempfile.gettempdir()) / f'lg_ros-ros-domain-{domain}.lock'
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return False
+    _RESERVED[domain] = fd
+    return True
+
+
+def release_domain_id(domain: int) -> None:
+    """Ends this process's reservation of `domain` (from private_domain_id), if it has one."""
+    fd = _RESERVED.pop(domain, None)
+    if fd is not None:
+        os.close(fd)
 
 
 def _udp_port_free(port: int) -> bool:

@@ -60,7 +60,8 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
     dying, the recorder lost, a failed optimisation), with the state left resumable."""
     from lg_ros.nodes.diagnostics import FINAL_REPORT_TIMEOUT, HEARTBEAT_PERIOD
     from lg_ros.paths import config_path
-    from lg_ros.pipeline.processes import executable, private_domain_id, ros_args, ros_env
+    from lg_ros.pipeline.processes import (executable, private_domain_id, release_domain_id,
+                                           ros_args, ros_env)
 
     log = log or (lambda line: print(line, file=sys.stderr, flush=True))
     started = time.monotonic()
@@ -145,6 +146,7 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
                 gaps = {name.rsplit('/', 1)[-1]: gap
                         for name, gap in client.heartbeats.largest_gaps().items()}
                 client.close()
+            release_domain_id(domain_id)
     if not goal.success:
         raise LgError(f'optimisation failed: {goal.message} (node logs in {log_dir}); {hint}')
     readable, bag = _bag_state(codes, bag_dir)

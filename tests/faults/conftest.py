@@ -1,10 +1,8 @@
-"""Fault and fuzz tests: `pipeline` starts `lg pipeline` runs (support.lg_pipeline); the
-fuzz case counts are printed in pytest's terminal summary."""
+"""Fault and fuzz tests: `pipeline` starts `lg pipeline` runs (support.lg_pipeline)."""
 from __future__ import annotations
 
 import pytest
 
-from support.fuzzing import FUZZ_CASES
 from support.lg_pipeline import RUN, SCM, Pipeline
 
 
@@ -24,10 +22,3 @@ def pipeline(tmp_path):
     for p in started:
         p.close()
 
-
-def pytest_terminal_summary(terminalreporter) -> None:
-    if FUZZ_CASES:
-        terminalreporter.section('fuzz cases tried')
-        for name, count in sorted(FUZZ_CASES.items()):
-            terminalreporter.write_line(f'{name}: {count}')
-        terminalreporter.write_line(f'total: {sum(FUZZ_CASES.values())}')

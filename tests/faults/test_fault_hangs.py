@@ -25,7 +25,7 @@ HANG = 3.0                 # [s] hang_timeout of these runs
 SLOWER_AT_MOST = 1.3       # a hung simulator's run against the undisturbed one, wall time
 QUICK_EXIT = 5.0           # [s] a stop with a stopped node may take longer than one without
 STOP_WITHOUT_RECORDER = 10.0   # [s] from the recorder found hung to lg pipeline's exit
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.serial]
 
 
 def test_a_stopped_simulator_is_replaced_in_seconds(pipeline) -> None:

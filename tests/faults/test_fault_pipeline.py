@@ -17,7 +17,7 @@ from support.lg_pipeline import (RUN, SCM, assert_finished_like_undisturbed,
 # 8^4 cells, 64 batches: a Ctrl-C sent at the first checkpoint lands seconds before the run
 # could end, where the rest of SCM's 4 batches can pass before the pipeline handles it.
 SCM_LONG = SCM.replace('divisions: 4', 'divisions: 8')
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.heavy]
 
 
 def test_one_of_two_simulators_killed(pipeline) -> None:

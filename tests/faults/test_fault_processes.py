@@ -22,7 +22,7 @@ from support.ros_helpers import (NodeProcess, private_domain_id, rclpy_context, 
 
 QUICK_SCM = 'divisions: 4\nlevels: 0\nfd_scheme: forward\n'
 OUTAGE_TIMEOUT = 6.0   # [s] service_timeout in the all-simulators-down test
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.heavy]
 
 
 def undisturbed_pareto() -> tuple[np.ndarray, int]:

@@ -19,7 +19,7 @@ from support.ros_helpers import (NodeProcess, private_domain_id, rclpy_context, 
 from lg_ros.bagtools import Salvage, salvage_records
 from lg_ros.cli import main as lg
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.heavy]
 FLUSH_INTERVAL = 0.2   # [s] recorder flush_interval in these tests
 DELIVERY_SLACK = 0.5   # [s] how far the recorder's intake may lag behind what is published
 SAMPLES = 5001         # one 5 s drop at 1 kHz, t = 0 included

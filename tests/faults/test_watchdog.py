@@ -36,7 +36,7 @@ BATCH = yaml.safe_load((REPO / 'config' / 'scm.yaml').read_text())['batch_size']
 DRAIN = 9.0            # [s] the recorder's drain_timeout: longer than the watchdog's patience
 DRAIN_IDLE = 3.0       # [s] its drain_idle: the 20 Hz chatter may pause while this process is
                        # busy stopping the simulator, and 0.5 s of quiet would end the drain
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.serial]
 
 
 class Supervised:

@@ -17,14 +17,3 @@ def box_gear(baseline: GearParams) -> GearParams:
     """The gear of the optimisation: V0 = 6.5e-3 m^3 (Table 3)."""
     return baseline.replace(V0=DESIGN_V0)
 
-
-ABSOLUTE = ('settling_time', 'lift_zero_time', 'lift_return_time', 'lift_zero_time_2')
-
-
-def pytest_terminal_summary(terminalreporter) -> None:
-    from support import accuracy_report
-    if accuracy_report.WORST:
-        terminalreporter.section('drop accuracy vs Radau reference (worst case per metric)')
-        for metric, (error, case) in sorted(accuracy_report.WORST.items()):
-            unit = ' s' if metric in ABSOLUTE else ' (relative)'
-            terminalreporter.write_line(f'{metric:<16} {error:.2e}{unit}  at {case}')

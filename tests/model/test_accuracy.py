@@ -17,6 +17,8 @@ from support import accuracy_report as report
 from support.accuracy_cases import compare, random_designs
 from support.radau_reference import acceptance_designs
 
+pytestmark = pytest.mark.heavy
+
 RANDOM_DESIGNS = 2           # in the suite; the full 50 in bench/check_accuracy.py
 RANDOM_SEED = 909
 

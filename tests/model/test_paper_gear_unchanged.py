@@ -7,6 +7,8 @@ import pytest
 
 from support import paper_goldens
 
+pytestmark = pytest.mark.heavy
+
 GOLDEN = paper_goldens.load()
 SAME_CPU = GOLDEN['cpu'] == paper_goldens.cpu()
 

@@ -10,6 +10,7 @@ first on PYTHONPATH, and tests/ros/test_ros2run.py runs the installed copy alone
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import subprocess
 import sys
@@ -55,8 +56,20 @@ def ros():
 
 @pytest.fixture(scope='session')
 def installed():
-    """lg_ros installed the colcon way into the venv (lib/lg_ros/<exe>, ament index)."""
-    subprocess.run(['make', '-s', 'install'], cwd=REPO, check=True, stdout=subprocess.DEVNULL)
+    """lg_ros installed the colcon way into the venv (lib/lg_ros/<exe>, ament index).
+
+    pytest-xdist's workers each ask: they take turns, and the first one's install serves
+    the rest of the run."""
+    run = os.environ.get('PYTEST_XDIST_TESTRUNUID', '')
+    (REPO / 'build').mkdir(exist_ok=True)
+    with open(REPO / 'build' / '.test-install.lock', 'a+') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        lock.seek(0)
+        if not run or lock.read() != run:
+            subprocess.run(['make', '-s', 'install'], cwd=REPO, check=True,
+                           stdout=subprocess.DEVNULL)
+            lock.truncate(0)
+            lock.write(run)
     return Path(sys.prefix)
 
 

@@ -17,6 +17,8 @@ from support.nodejs import BROWSER_SCRIPTS, run_node
 from support.reportcheck import check_files
 from support.ros_nodes import run_quick_pipeline
 
+pytestmark = pytest.mark.heavy
+
 CASES = REPO / 'config' / 'cases' / 'cs25.yaml'
 
 

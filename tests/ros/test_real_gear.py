@@ -22,6 +22,8 @@ import pytest
 from support import REPO
 from support.ros_nodes import RemoteParameters, start_process
 
+pytestmark = pytest.mark.heavy
+
 GEAR_FILE = REPO / 'config' / 'gears' / 'nasa_tmx3561.yaml'
 SIMULATOR = '/landing_gear/simulator'
 SERIES = {'/landing_gear/gear_state': ('hub_acceleration', 'lift'),

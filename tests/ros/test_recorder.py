@@ -39,7 +39,7 @@ def test_sigint_mid_drop_leaves_a_valid_bag(start_node, ros, tmp_path):
     bag_dir = tmp_path / 'interrupted'
     recorder = start_node('recorder_node', '-p', f'output_dir:={bag_dir}',
                           '-p', 'drain_idle:=0.2', '-p', 'drain_timeout:=0.5')
-    start_node('simulator_node', '-p', 'min_subscribers:=1', '-p', 'real_time_factor:=1.0')
+    start_node('simulator_node', '-p', 'min_subscribers:=1', '-p', 'real_time_factor:=0.5')
     seen = []
     watch = ros.node.create_subscription(GearState, '/landing_gear/gear_state',
                                          lambda msg: seen.append(msg.drop_id), series_qos())
@@ -50,9 +50,9 @@ def test_sigint_mid_drop_leaves_a_valid_bag(start_node, ros, tmp_path):
     caller = threading.Thread(target=lambda: replies.append(
         ros.call(run_drop, RunDrop.Request(publish=True), timeout=120)), daemon=True)
     caller.start()
-    # In real time a drop takes 5 s to publish: interrupt the recorder 1 s into it. (Not
-    # after N samples seen here: this process's Python executor may lag the stream by
-    # seconds, the recorder's does not.)
+    # At half real time a drop takes 10 s to publish: interrupt the recorder 1 s after this
+    # process first sees it. (Not after N samples seen here: this process's Python executor
+    # may lag the stream by seconds on a loaded machine, the recorder's does not.)
     deadline = time.monotonic() + 120
     while not seen:
         assert time.monotonic() < deadline, recorder.output()

@@ -20,7 +20,7 @@ import pytest
 
 from support.nodejs import BROWSER_SCRIPTS, run_node
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.heavy]
 
 LAYOUT = Path(__file__).resolve().parents[2] / 'config' / 'foxglove' / 'lg_ros_layout.json'
 TIRE_FORCE = '/landing_gear/tire_force'

@@ -40,7 +40,7 @@ PUBLISH_RATE_HZ = 100.0   # published drops of 501 samples: each well inside the
 PUBLISH_PACE = 2.0   # real_time_factor of the partition run: 2.5 s a drop, > the timeout
 SERIES = ('/landing_gear/gear_state', '/landing_gear/tire_force', '/landing_gear/strut_stress')
 WATCHER = REPO / 'tests' / 'support' / 'progress_watcher.py'
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.serial]
 
 
 def ip(*args: str, check: bool = True) -> subprocess.CompletedProcess:
