@@ -22,9 +22,13 @@ from lg_ros.pipeline.processes import private_domain_id
 from support import REPO
 from support.ros_nodes import RosClient, run_quick_pipeline, start_process
 
-# A domain no other graph on this host uses (other test runs, pipelines): see
-# private_domain_id. LG_TEST_DOMAIN_ID pins it.
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('LG_TEST_DOMAIN_ID') or str(private_domain_id())
+# A domain no other graph on this host uses (other test runs and their workers, pipelines):
+# see private_domain_id. LG_TEST_DOMAIN_ID pins it, plus the worker's number (gw1: +1).
+if os.environ.get('LG_TEST_DOMAIN_ID'):
+    os.environ['ROS_DOMAIN_ID'] = str(int(os.environ['LG_TEST_DOMAIN_ID'])
+                                      + int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0')[2:]))
+else:
+    os.environ['ROS_DOMAIN_ID'] = str(private_domain_id())
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('AMENT_PREFIX_PATH', sys.prefix)
 
