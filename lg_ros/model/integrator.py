@@ -33,10 +33,10 @@ from numba import njit, prange
 from lg_ros.model.bathe import (MODE_DAMPING, MODE_DEFLECTION, MODE_FUSELAGE, MODE_GRAVITY,
                                 MODE_HUB, MODE_STIFFNESS, MODE_STRESS_A, MODE_STRESS_U,
                                 MODE_STROKE, N_STAGE_EXTRA, N_STATE_ROWS, X_Q, X_Q1, X_QD,
-                                X_QD1, X_QDD, X_QDD1, stage_coefficients)
+                                X_QD1, X_QDD, X_QDD1, advance, stage_coefficients)
 from lg_ros.model.events import (EV_LIFT, EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_LIFT,
                                  HS_STRUT, N_HS, TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR,
-                                 TIRE_TABLE, advance_in_regime, advance_in_regime_inline,
+                                 TIRE_TABLE, advance_in_regime_inline,
                                  apply_switch, detect_event, detect_event_inline,
                                  initial_state, lift_coefficients, locate_switch, strut_regime,
                                  track_crush, track_episode)
@@ -525,10 +525,14 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
             h = tf - t
             row = free_row
             stage_coefficients(modal, h, coefs[row])
+        # The paper gear calls bathe.advance directly: a wrapper between them is one more
+        # call whose arrays' references are counted atomically (about 5 % of its drops'
+        # time), and inlining the wrapper changes the paper gear's last bits.
         if general is None:
-            it, gm0, gm1, fs_end, ft_end = advance_in_regime(x, coefs, row, modal, fs, ft,
-                                                             fs_rate * h, ft_rate * h, h, hs,
-                                                             p, scale, general)
+            it, gm0, gm1, fs_end, ft_end = advance(
+                x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h, h, int(hs[HS_STRUT]),
+                hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, general,
+                False, 0.0, 0.0)
         else:
             it, gm0, gm1, fs_end, ft_end = advance_in_regime_inline(
                 x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h, h, hs, p, scale,
