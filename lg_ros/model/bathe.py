@@ -165,7 +165,8 @@ def _lift_inputs(zl0, zl1, zdl0, zdl1, b, c, coefs, row, stage, z_fuselage, lift
     """A stage's Newton inputs with the lift L = lift0 + lift_k*u0 on the fuselage node
     eliminated. u0 is affine in (Fs, Ft, L) like z, so L solves in closed form,
     L = lift_c - kappa*(Q_s2*Fs + Q_d2*Ft), and the 2-unknown Newton keeps its shape on the
-    Schur complement. Returns (zl0, zl1, zdl0, zdl1, Q00, Q01, Q10, Q11, lift_c, kappa)."""
+    Schur complement. z_fuselage is u0 of the stage's linear part. Returns (zl0, zl1, zdl0,
+    zdl1, Q00, Q01, Q10, Q11, lift_c, kappa)."""
     n = coefs.shape[2] - N_STAGE_EXTRA
     q02 = coefs[row, stage, n + 4]
     q12 = coefs[row, stage, n + 5]
@@ -180,21 +181,10 @@ def _lift_inputs(zl0, zl1, zdl0, zdl1, b, c, coefs, row, stage, z_fuselage, lift
 
 
 @njit(cache=True, error_model='numpy')
-def _apply_lift(x, coefs, row, stage, modal, target, lift_c, kappa, fs, ft):
-    """Subtract the lift's share S^-1 Bf L from the stage's linear part in x[target]."""
-    n = x.shape[1]
-    lift = lift_c - kappa * (coefs[row, stage, n + 4] * fs + coefs[row, stage, n + 5] * ft)
-    for i in range(n):
-        x[target, i] -= coefs[row, stage, i] * modal[MODE_FUSELAGE, i] * lift
-
-
-@njit(cache=True, error_model='numpy')
-def _fuselage(modal, x, row, other, weight):
-    """u0 of the modal vector x[row] + weight * x[other]."""
-    total = 0.0
-    for i in range(x.shape[1]):
-        total += modal[MODE_FUSELAGE, i] * (x[row, i] + weight * x[other, i])
-    return total
+def _lift(coefs, row, stage, lift_c, kappa, fs, ft):
+    """The stage's lift L = lift_c - kappa*(Q_s2*Fs + Q_d2*Ft) at its solved forces."""
+    n = coefs.shape[2] - N_STAGE_EXTRA
+    return lift_c - kappa * (coefs[row, stage, n + 4] * fs + coefs[row, stage, n + 5] * ft)
 
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
@@ -213,14 +203,15 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
     Each stage's linear predictor is summed into the stroke and tire deflection Bm^T q and
     their rates (what its 2-unknown Newton solves on) in the loop that forms it, and the
     first stage's correction shares a loop with the second stage's predictor: three passes
-    over the modes in all.
+    over the modes in all. The lift rides in them too: its elimination needs the linear
+    part's u0, summed in the predictor loops, and its force enters the correction loops.
     """
     n = x.shape[1]
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
-    zl0 = zl1 = zdl0 = zdl1 = 0.0
+    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
     for i in range(n):
         um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
         vm = x[X_QD, i] + c * x[X_QDD, i]
@@ -235,30 +226,36 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         zl1 += modal[MODE_DEFLECTION, i] * q
         zdl0 += modal[MODE_STROKE, i] * qd
         zdl1 += modal[MODE_DEFLECTION, i] * qd
+        if general is not None:
+            zf += modal[MODE_FUSELAGE, i] * q
     q00, q01, q10, q11 = coefs[row, 0, n], coefs[row, 0, n + 1], coefs[row, 0, n + 2], \
         coefs[row, 0, n + 3]
-    lift_c = kappa = 0.0
+    lift_c = kappa = lift = 0.0
     if general is not None:
         if lifted:
             zl0, zl1, zdl0, zdl1, q00, q01, q10, q11, lift_c, kappa = _lift_inputs(
-                zl0, zl1, zdl0, zdl1, b, c, coefs, row, 0,
-                _fuselage(modal, x, X_QM, X_QDDM, b), lift0, lift_k)
+                zl0, zl1, zdl0, zdl1, b, c, coefs, row, 0, zf, lift0, lift_k)
     it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0 + 0.5 * dg_prev0,
                            g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale, general)
     if it1 < 0:
         return -1, g0, g1, g0, g1
     if general is not None:
         if lifted:
-            _apply_lift(x, coefs, row, 0, modal, X_QDDM, lift_c, kappa, gm0, gm1)
+            lift = _lift(coefs, row, 0, lift_c, kappa, gm0, gm1)
     # Stage 1's correction, then stage 2, BDF over (t, t + h/2, t + h):
     # qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
     c2 = -4.0 / h
     c3 = 3.0 / h
-    zl0 = zl1 = zdl0 = zdl1 = 0.0
+    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
     for i in range(n):
-        acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
-                                                 + modal[MODE_DEFLECTION, i] * gm1)
+        if general is None:
+            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                     + modal[MODE_DEFLECTION, i] * gm1)
+        else:
+            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                     + modal[MODE_DEFLECTION, i] * gm1
+                                                     + modal[MODE_FUSELAGE, i] * lift)
         qm = x[X_QM, i] + b * acc
         qdm = x[X_QDM, i] + c * acc
         x[X_QDDM, i] = acc
@@ -275,23 +272,29 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         zl1 += modal[MODE_DEFLECTION, i] * q
         zdl0 += modal[MODE_STROKE, i] * qd
         zdl1 += modal[MODE_DEFLECTION, i] * qd
+        if general is not None:
+            zf += modal[MODE_FUSELAGE, i] * q
     q00, q01, q10, q11 = coefs[row, 1, n], coefs[row, 1, n + 1], coefs[row, 1, n + 2], \
         coefs[row, 1, n + 3]
     if general is not None:
         if lifted:
             zl0, zl1, zdl0, zdl1, q00, q01, q10, q11, lift_c, kappa = _lift_inputs(
-                zl0, zl1, zdl0, zdl1, 1.0, c3, coefs, row, 1,
-                _fuselage(modal, x, X_Q1, X_Q1, 0.0), lift0, lift_k)
+                zl0, zl1, zdl0, zdl1, 1.0, c3, coefs, row, 1, zf, lift0, lift_k)
     it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, q00, q01, q10, q11, 2.0 * gm0 - g0,
                            2.0 * gm1 - g1, rs, contact, law, ch, p, scale, general)
     if it2 < 0:
         return -1, gm0, gm1, g0, g1
     if general is not None:
         if lifted:
-            _apply_lift(x, coefs, row, 1, modal, X_Q1, lift_c, kappa, ge0, ge1)
+            lift = _lift(coefs, row, 1, lift_c, kappa, ge0, ge1)
     for i in range(n):
-        q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
-                                             + modal[MODE_DEFLECTION, i] * ge1)
+        if general is None:
+            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                                 + modal[MODE_DEFLECTION, i] * ge1)
+        else:
+            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                                 + modal[MODE_DEFLECTION, i] * ge1
+                                                 + modal[MODE_FUSELAGE, i] * lift)
         x[X_Q1, i] = q
         x[X_QD1, i] += c3 * q
         x[X_QDD1, i] += c3 * x[X_QD1, i]

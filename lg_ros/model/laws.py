@@ -77,8 +77,11 @@ def parameter_tuple(p):
 
 def general_tuple(row, tables):
     """A general gear's laws (tables given): its §12 parameters of a design's row as a
-    tuple, with the tables; None for a paper gear (tables None), whose laws need neither.
-    Chosen by the type of tables when compiled, so each gear's code holds one of them."""
+    tuple, with a copy of the tables; None for a paper gear (tables None), whose laws need
+    neither. Chosen by the type of tables when compiled, so each gear's code holds one of
+    them. The copy is the drop's own: the laws count the tables' references atomically, and
+    on one shared array the threads' counts fight over its cache line (about a tenth of a
+    general gear's batch on 2 threads)."""
     raise NotImplementedError('general_tuple is for compiled code')
 
 
@@ -90,7 +93,7 @@ def _general_tuple(row, tables):
     def general(row, tables):
         g = row[N_PARAMS:]
         return ((g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
-                 g[12], g[13], g[14]), tables)
+                 g[12], g[13], g[14]), tables.copy())
     return general
 
 
