@@ -16,6 +16,23 @@ NAMESPACE = '/landing_gear'
 POLL = 0.05            # [s]
 
 
+RESEND = 5.0           # [s] before a request that may have been lost is sent again
+
+
+def _answer(results: Sequence) -> object | None:
+    """The goal's result from the first answered result request that knew the goal, or None.
+    A server answers STATUS_UNKNOWN for a goal it no longer holds; when every request had
+    that answer, the result is gone."""
+    from action_msgs.msg import GoalStatus
+    done = [f.result() for f in results if f.done()]
+    for response in done:
+        if response.status != GoalStatus.STATUS_UNKNOWN:
+            return response.result
+    if done and len(done) == len(results):
+        raise LgError('the optimiser no longer holds the goal, and its result never came')
+    return None
+
+
 def wait_until(ready: Callable[[], object], check: Callable[[], None], timeout: float,
                what: str):
     """Poll `ready()` until it is true (and return it), calling `check()` in between."""
@@ -89,8 +106,13 @@ class GoalClient:
         """Send `goal` and wait for its result. When the optimiser is restarted (its start
         count changes) the goal is sent again to the new one, which resumes from its state.
         A goal not accepted within `resend` s is sent again: a request sent while the new
-        server was not yet matched (or to a killed one DDS still lists) is lost."""
-        resend = 5.0
+        server was not yet matched (or to a killed one DDS still lists) is lost. So can be
+        the answer to a result request (ros2/rclcpp#1757): a goal that the status topic
+        says has ended, with no result `resend` s later, has its result asked for again."""
+        from action_msgs.msg import GoalStatus
+        ended = (GoalStatus.STATUS_SUCCEEDED, GoalStatus.STATUS_CANCELED,
+                 GoalStatus.STATUS_ABORTED)
+        resend = RESEND
         while True:
             generation = optimiser_starts()
             sent: list = []
@@ -117,16 +139,22 @@ class GoalClient:
                 time.sleep(POLL)
             if handle is None:
                 continue                              # restarted before it accepted
-            result = handle.get_result_async()
+            results = [handle.get_result_async()]
+            asked = time.monotonic()
             try:
-                while not result.done() and optimiser_starts() == generation:
+                while optimiser_starts() == generation:
+                    answer = _answer(results)
+                    if answer is not None:
+                        return answer
                     check()
+                    now = time.monotonic()
+                    if handle.status in ended and now - asked >= resend:
+                        results.append(handle.get_result_async())
+                        asked = now
                     time.sleep(POLL)
             except BaseException:
                 handle.cancel_goal_async()
                 raise
-            if result.done():
-                return result.result().result
 
     def close(self) -> None:
         import rclpy
