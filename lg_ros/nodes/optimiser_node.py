@@ -44,9 +44,6 @@ from lg_ros.runs import default_run_name, state_dir
 
 CONVENTIONAL = ('two_mass', 'linear')   # MODEL.md §3: the conventional model
 IMPROVED = ('flexible', 'hybrid')       # ... and the paper's improved model
-# [s] an ended goal's result stays with the action server this long (rclpy's default is
-# 10 s): a client whose answer was lost asks again, and a loaded host may take seconds to
-RESULT_KEPT = 300
 
 
 class DropIds:
@@ -165,7 +162,7 @@ class OptimiserNode(Node):
         self.config_pub = self.create_publisher(String, 'run_config', latched_qos())
         self.action = ActionServer(self, Optimise, 'optimise', self._execute,
                                    goal_callback=self._on_goal, cancel_callback=self._on_cancel,
-                                   callback_group=self.group, result_timeout=RESULT_KEPT)
+                                   callback_group=self.group)
         self._goal = None
         self._last_progress = ScmProgress()
         self._status = 'idle'             # the latest ScmProgress status, for /diagnostics

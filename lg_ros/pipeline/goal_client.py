@@ -22,8 +22,8 @@ RESEND = 5.0           # [s] before a request that may have been lost is sent ag
 def _answer(results: Sequence) -> object | None:
     """The goal's result from the first answered result request that knew the goal, or None.
     A server answers STATUS_UNKNOWN for a goal it does not hold: it holds one from its
-    acceptance until a while after it ended (the optimiser's RESULT_KEPT), so then the
-    result is gone."""
+    acceptance until a while after it ended (rclpy's result_timeout, 10 s by default, twice
+    RESEND), so then the result is gone."""
     from action_msgs.msg import GoalStatus
     done = [f.result() for f in results if f.done()]
     for response in done:
