@@ -27,6 +27,8 @@ tolerance (refine_settling). The refinements run after the whole batch's first p
 """
 from __future__ import annotations
 
+from collections import namedtuple
+
 import numpy as np
 from numba import njit, prange
 
@@ -454,89 +456,183 @@ def refine_once(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     return status
 
 
-@njit(cache=True, error_model='numpy')
-def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
-               stop_on_bottom, rec_every, rec, metrics, u0_hist, general):
-    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist; the
-    metrics include the drift, the sum of the accepted steps' local errors on u0. general
-    is the gear's §12 laws (laws.general_tuple), None for a paper gear."""
-    modal, shapes, to_modal, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_TO_MODAL], \
-        gear[G_LADDER_H]
-    coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
-    stress_misc = (gear[G_STRESS_MISC][0], gear[G_STRESS_MISC][1], gear[G_STRESS_MISC][2])
-    p = parameter_tuple(params)
+# A drop's motion at a step's start: the time, the observed stroke, tire deflection and
+# fuselage displacement with their rates (and u0''), the strut and tire forces, and the
+# forces' rates over the last step (the Newton start of the next). The loop's named steps
+# take it and give the next one back; inlined, it lives in registers.
+Motion = namedtuple('Motion', ['t', 's', 'sd', 'd', 'dd', 'u0', 'v0', 'a0', 'fs', 'ft',
+                               'fs_rate', 'ft_rate'])
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _touchdown(x, hs, gear, u_init, p, tire_model, general):
+    """MODEL.md §4's state at touchdown: the modal state x[X_Q:X_QDD + 1] (without the
+    honeycomb lift's share) and the regimes hs; returns the Motion at t = 0."""
+    modal, to_modal = gear[G_MODAL], gear[G_TO_MODAL]
     n = modal.shape[1]
-    rungs = ladder_h.shape[0]
-    free_row = rungs              # the coefficient row for steps off the ladder
-    x = np.empty((N_STATE_ROWS, n))
     x[X_Q] = to_modal @ u_init
     x[X_QD] = to_modal @ np.full(n, p[I_SINK])
-    work = np.empty(6 * n)
-    n_out = u0_hist.shape[0] - 1
-    for i in range(N_METRICS):
-        metrics[i] = np.nan
-    scale = p[I_PRELOAD] + 1.0
-
-    # Initial state (MODEL.md §4) and regimes.
     x[X_QDD] = 0.0
     s, sd, d, dd, u0, v0, _, _ = _observe(modal, x, X_Q)
-    hs = np.empty(N_HS)
     hs[HS_STRUT] = strut_regime(s, sd, p)
     initial_state(hs, d, u0, tire_model, p, p[I_SINK], general)
-    bottomed = hs[HS_STRUT] == STRUT_BOTTOM_STOP
     fs = strut_law(s, sd, int(hs[HS_STRUT]), p, general)[0]
     ft = tire_law(d, dd, True, int(hs[HS_LAW]), hs[HS_C_HERTZ], p, general)[0]
     for i in range(n):
         x[X_QDD, i] = (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * x[X_QD, i]
                        - modal[MODE_STIFFNESS, i] * x[X_Q, i] - modal[MODE_STROKE, i] * fs
                        - modal[MODE_DEFLECTION, i] * ft)
-    if general is not None:
-        _lift_acceleration(x, hs, general[0], modal, u0)
-    obs = _observe(modal, x, X_Q)
-    a0 = obs[6]
+    return Motion(0.0, s, sd, d, dd, u0, v0, 0.0, fs, ft, 0.0, 0.0)
 
-    acc = np.zeros(_N_ACC)
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _start_accumulators(acc, x, m, modal, stress_misc):
+    """acc at the drop's start, with its first point; returns m with u0'' of x."""
+    obs = _observe(modal, x, X_Q)
+    for i in range(_N_ACC):
+        acc[i] = 0.0
     acc[_A_MAX_STROKE] = -np.inf
     acc[_A_PEAK_FT] = -np.inf
     acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft),
+    _visit(acc, m.s, m.fs, m.ft, obs[6], _stress1(stress_misc, obs[7], m.fs, m.ft),
            _hub_acceleration(modal, x, X_QDD))
+    return Motion(m.t, m.s, m.sd, m.d, m.dd, m.u0, m.v0, obs[6], m.fs, m.ft, m.fs_rate,
+                  m.ft_rate)
+
+
+@njit(cache=True, error_model='numpy')
+def _last_step(t, tf, modal, coefs):
+    """The step cut to end at tf: its length and the free row (after the ladder's) of its
+    stage coefficients."""
+    h = tf - t
+    row = coefs.shape[0] - 1
+    stage_coefficients(modal, h, coefs[row])
+    return h, row
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _split_at_switch(x, coefs, modal, ladder_h, m, h, theta, col, level, hs, p, scale,
+                     general, it, fs_end, ft_end, end, in_a_row):
+    """Cut the trial step (its Newton iterations it, end forces and observation end) at
+    the switch located at theta of it. Returns (Newton iterations, -1 if they failed; the
+    step's length, 0 where the switch is at its start; the trials it took; the end's forces
+    and observation; the switches in a row at a step's start)."""
+    # A sub-step much shorter than the finest step is not taken: the backward difference
+    # divides by h twice, so its acceleration would be round-off.
+    if theta * h > SHORTEST_SUBSTEP * ladder_h[0]:
+        it, h, located, _, _, fs_end, ft_end = locate_switch(
+            x, coefs, ladder_h.shape[0], modal, theta, h, col, level, m.fs, m.ft, m.fs_rate,
+            m.ft_rate, hs, p, scale, general)
+        if it >= 0:
+            end = _observe(modal, x, X_Q1)
+        if h <= SHORTEST_SUBSTEP * ladder_h[0]:
+            h = 0.0
+        return it, h, located, fs_end, ft_end, end, 0
+    return it, 0.0, 0, fs_end, ft_end, end, in_a_row + 1
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p, stress_misc):
+    """Accept the step of length h to the end state x[X_Q1:X_QDD1 + 1] (observed as end,
+    forces fs_end, ft_end, the hub's peak |acceleration| hub): its share of the objectives,
+    then the end becomes the start; returns the Motion there. Objectives use the step's end
+    only: the trapezoidal mid stage rings on the stiff relaxation modes that the BDF stage
+    removes."""
+    _accept(acc, h, m.a0, end[6], m.s, end[0], m.fs, fs_end, ft_end,
+            _stress1(stress_misc, end[7], fs_end, ft_end), hub)
+    fs_rate = (fs_end - m.fs) / h
+    ft_rate = (ft_end - m.ft) / h
+    for i in range(x.shape[1]):
+        x[X_Q, i] = x[X_Q1, i]
+        x[X_QD, i] = x[X_QD1, i]
+        x[X_QDD, i] = x[X_QDD1, i]
+    track_episode(hs, m.d, m.dd, end[2], end[3], h, tire_model, p)
+    return Motion(m.t + h, end[0], end[1], end[2], end[3], end[4], end[5], end[6], fs_end,
+                  ft_end, fs_rate, ft_rate)
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _switch(x, acc, hs, m, event, target, col, tire_model, p, modal, stress_misc, general):
+    """Apply the switch at the step start: the new law at the same state, so the forces
+    jump and the acceleration follows (the lift is continuous at its switches); its forces
+    count in the peaks. Returns (tire-law switches made, the Motion after it)."""
+    switched = apply_switch(hs, event, target, col, tire_model, p, m.s, m.sd, m.d, m.dd)
+    fs = strut_law(m.s, m.sd, int(hs[HS_STRUT]), p, general)[0]
+    ft = tire_law(m.d, m.dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p,
+                  general)[0]
+    for i in range(x.shape[1]):
+        x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs - m.fs)
+                        + modal[MODE_DEFLECTION, i] * (ft - m.ft))
+    obs = _observe(modal, x, X_Q)
+    _visit(acc, m.s, fs, ft, obs[6], _stress1(stress_misc, obs[7], fs, ft),
+           _hub_acceleration(modal, x, X_QDD))
+    return switched, Motion(m.t, m.s, m.sd, m.d, m.dd, m.u0, m.v0, obs[6], fs, ft, 0.0, 0.0)
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _health(m):
+    """OK, or DIVERGED / NONFINITE for a state gone far from touchdown or not finite."""
+    if abs(m.u0) < DIVERGED_DISPLACEMENT and abs(m.fs) < 1e300 and abs(m.ft) < 1e300 \
+            and abs(m.a0) < 1e300:
+        return OK
+    finite = np.isfinite(m.u0) and np.isfinite(m.fs) and np.isfinite(m.ft) \
+        and np.isfinite(m.a0)
+    return DIVERGED if finite else NONFINITE
+
+
+@njit(cache=True, error_model='numpy')
+def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
+               stop_on_bottom, rec_every, rec, metrics, u0_hist, general):
+    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist; the
+    metrics include the drift, the sum of the accepted steps' local errors on u0. general
+    is the gear's §12 laws (laws.general_tuple), None for a paper gear.
+
+    Each step: its length (the rung's, or _last_step), the trial (bathe.advance), accept or
+    reject it on its error (_step_end, _next_rung), cut it at a switch inside
+    (_split_at_switch), take it (_advance_motion), apply the switch (_switch), check the
+    state (_health). The drop's scalars at a step's start ride in one Motion."""
+    modal, shapes, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_LADDER_H]
+    coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
+    stress_misc = (gear[G_STRESS_MISC][0], gear[G_STRESS_MISC][1], gear[G_STRESS_MISC][2])
+    p = parameter_tuple(params)
+    rungs = ladder_h.shape[0]
+    x = np.empty((N_STATE_ROWS, modal.shape[1]))
+    work = np.empty(6 * modal.shape[1])
+    for i in range(N_METRICS):
+        metrics[i] = np.nan
+    scale = p[I_PRELOAD] + 1.0
+    hs = np.empty(N_HS)
+    acc = np.empty(_N_ACC)
+    m = _touchdown(x, hs, gear, u_init, p, tire_model, general)
+    if general is not None:
+        _lift_acceleration(x, hs, general[0], modal, m.u0)
+    m = _start_accumulators(acc, x, m, modal, stress_misc)
+    bottomed = hs[HS_STRUT] == STRUT_BOTTOM_STOP
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     drift = 0.0
-    fuselage_error = 0.0
-    status = OK
-    u0_hist[0] = u0
+    status = BOTTOMED if bottomed and stop_on_bottom else OK
+    u0_hist[0] = m.u0
     if rec_every > 0:
         _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, shapes, p, work, general)
-    t = 0.0 if not (bottomed and stop_on_bottom) else tf
-    if bottomed and stop_on_bottom:
-        status = BOTTOMED
-    k_next = 1
-    rung = 0
-    in_a_row = 0                  # switches located at the very start of a step
-    fs_rate = 0.0
-    ft_rate = 0.0
+    k_next, rung, in_a_row = 1, 0, 0     # in_a_row: switches at the very start of a step
     end_tol = 1e-9 * ladder_h[0]
     rung_growth = (ladder_h[1] / ladder_h[0]) ** ERROR_ORDER if rungs > 1 else 1.0
-    while t < tf - end_tol:
-        h = ladder_h[rung]
-        row = rung
-        if t + h > tf - end_tol:
-            h = tf - t
-            row = free_row
-            stage_coefficients(modal, h, coefs[row])
+    while status == OK and m.t < tf - end_tol:
+        h, row = ladder_h[rung], rung
+        if m.t + h > tf - end_tol:
+            h, row = _last_step(m.t, tf, modal, coefs)
         # The paper gear calls bathe.advance directly: a wrapper between them is one more
         # call whose arrays' references are counted atomically (about 5 % of its drops'
         # time), and inlining the wrapper changes the paper gear's last bits.
         if general is None:
-            it, gm0, gm1, fs_end, ft_end = advance(
-                x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h, h, int(hs[HS_STRUT]),
-                hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p, scale, general,
-                False, 0.0, 0.0)
+            it, _, _, fs_end, ft_end = advance(
+                x, coefs, row, modal, m.fs, m.ft, m.fs_rate * h, m.ft_rate * h, h,
+                int(hs[HS_STRUT]), hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p,
+                scale, general, False, 0.0, 0.0)
         else:
-            it, gm0, gm1, fs_end, ft_end = advance_in_regime_inline(
-                x, coefs, row, modal, fs, ft, fs_rate * h, ft_rate * h, h, hs, p, scale,
-                general)
+            it, _, _, fs_end, ft_end = advance_in_regime_inline(
+                x, coefs, row, modal, m.fs, m.ft, m.fs_rate * h, m.ft_rate * h, h, hs, p,
+                scale, general)
         trials += 1
         if it < 0 and rung > 0:       # the force iteration may need a shorter step
             rung -= 1
@@ -550,109 +646,62 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
             rung = _next_rung(rung, ratio, rungs, rung_growth)
             rejected += 1
             continue
-        s1, sd1, d1, dd1 = end[0], end[1], end[2], end[3]
-        fuselage = (u0, v0, a0, end[4], end[5], end[6])
+        fuselage = (m.u0, m.v0, m.a0, end[4], end[5], end[6])
         if general is None:
             theta, event, target, col, level = detect_event(
-                hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h, fuselage, general)
+                hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1], end[2], end[3], h,
+                fuselage, general)
         else:
             theta, event, target, col, level = detect_event_inline(
-                hs, tire_model, p, s, sd, d, dd, s1, sd1, d1, dd1, h, fuselage, general)
+                hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1], end[2], end[3], h,
+                fuselage, general)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
-            # A sub-step much shorter than the finest step is not taken: the backward
-            # difference divides by h twice, so its acceleration would be round-off.
-            if theta * h > SHORTEST_SUBSTEP * ladder_h[0]:
-                it, h, located, gm0, gm1, fs_end, ft_end = locate_switch(
-                    x, coefs, free_row, modal, theta, h, col, level, fs, ft, fs_rate, ft_rate,
-                    hs, p, scale, general)
-                trials += located
-                if it < 0:
-                    status = NEWTON_FAILED
-                    break
-                end = _observe(modal, x, X_Q1)
-                if h <= SHORTEST_SUBSTEP * ladder_h[0]:
-                    h = 0.0
-                in_a_row = 0
-            else:
-                h = 0.0          # the switch is at the start of the step
-                in_a_row += 1
+            it, h, located, fs_end, ft_end, end, in_a_row = _split_at_switch(
+                x, coefs, modal, ladder_h, m, h, theta, col, level, hs, p, scale, general,
+                it, fs_end, ft_end, end, in_a_row)
+            trials += located
+            if it < 0:
+                status = NEWTON_FAILED
+                break
         else:
             in_a_row = 0
         newton_max = max(newton_max, it)
         newton_total += it
         steps += 1
-
         if h > 0.0:
-            # Accept the (sub)step. Objectives use its end point only: the trapezoidal
-            # mid stage rings on the stiff relaxation modes that the BDF stage removes.
             k_first = k_next
-            k_next = _sample_fuselage(k_next, n_out, dt_out, t, h, (u0, v0, end[4], end[5]),
-                                      u0_hist)
+            k_next = _sample_fuselage(k_next, u0_hist.shape[0] - 1, dt_out, m.t, h,
+                                      (m.u0, m.v0, end[4], end[5]), u0_hist)
             if rec_every > 0:
-                _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal,
+                _record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal,
                                 shapes, p, work, general)
-            _accept(acc, h, a0, end[6], s, end[0], fs, fs_end, ft_end,
-                    _stress1(stress_misc, end[7], fs_end, ft_end),
-                    _hub_step_peak(modal, x, h) if general is not None
-                    else _hub_acceleration(modal, x, X_QDD1))
-            fs_rate = (fs_end - fs) / h
-            ft_rate = (ft_end - ft) / h
+            hub = _hub_step_peak(modal, x, h) if general is not None \
+                else _hub_acceleration(modal, x, X_QDD1)
+            m = _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p,
+                                stress_misc)
             drift += fuselage_error
-            for i in range(n):
-                x[X_Q, i] = x[X_Q1, i]
-                x[X_QD, i] = x[X_QD1, i]
-                x[X_QDD, i] = x[X_QDD1, i]
-            t += h
-            d_old = d
-            dd_old = dd
-            s, sd, d, dd, u0, v0, a0 = end[0], end[1], end[2], end[3], end[4], end[5], end[6]
-            fs = fs_end
-            ft = ft_end
-            track_episode(hs, d_old, dd_old, d, dd, h, tire_model, p)
             if general is not None:
-                track_crush(hs, u0, general[0])
-
+                track_crush(hs, m.u0, general[0])
         if event != EV_NONE:
             events += 1
             if general is not None:
                 if event == EV_LIFT:
-                    _lift_event_time(metrics, t, int(hs[HS_LIFT]), target)
-            law_switches += apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd)
-            if hs[HS_STRUT] == STRUT_BOTTOM_STOP:
-                bottomed = True
-            # The new law at the same state: forces jump and the acceleration follows (the
-            # lift is continuous at its switches).
-            fs_new = strut_law(s, sd, int(hs[HS_STRUT]), p, general)[0]
-            ft_new = tire_law(d, dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ],
-                              p, general)[0]
-            for i in range(n):
-                x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs_new - fs)
-                                + modal[MODE_DEFLECTION, i] * (ft_new - ft))
-            obs = _observe(modal, x, X_Q)
-            a0 = obs[6]
-            fs = fs_new
-            ft = ft_new
-            fs_rate = 0.0
-            ft_rate = 0.0
-            _visit(acc, s, fs, ft, a0, _stress1(stress_misc, obs[7], fs, ft),
-                   _hub_acceleration(modal, x, X_QDD))
+                    _lift_event_time(metrics, m.t, int(hs[HS_LIFT]), target)
+            switched, m = _switch(x, acc, hs, m, event, target, col, tire_model, p, modal,
+                                  stress_misc, general)
+            law_switches += switched
+            bottomed = bottomed or hs[HS_STRUT] == STRUT_BOTTOM_STOP
             rung = 0
             if bottomed and stop_on_bottom:
                 status = BOTTOMED
-                metrics[M_FAIL_TIME] = t
-                break
         else:
             rung = _next_rung(rung, ratio, rungs, rung_growth)
-        if not (abs(u0) < DIVERGED_DISPLACEMENT and abs(fs) < 1e300 and abs(ft) < 1e300
-                and abs(a0) < 1e300):
-            finite = np.isfinite(u0) and np.isfinite(fs) and np.isfinite(ft) \
-                and np.isfinite(a0)
-            status = DIVERGED if finite else NONFINITE
-            metrics[M_FAIL_TIME] = t
-            break
+        if status == OK:
+            status = _health(m)
+        if status != OK:
+            metrics[M_FAIL_TIME] = m.t
     if status == NEWTON_FAILED:
-        metrics[M_FAIL_TIME] = t
-
+        metrics[M_FAIL_TIME] = m.t
     _finish_metrics(metrics, acc, (law_switches, events, newton_max, newton_total, steps,
                                    rejected, trials))
     metrics[M_DRIFT] = drift
@@ -660,7 +709,7 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
         status = BOTTOMED
     if status != OK:
         return status
-    metrics[M_FINAL_U0] = u0
+    metrics[M_FINAL_U0] = m.u0
     metrics[M_SETTLING] = settling_time(u0_hist, dt_out, p[I_BAND])
     return status
 
