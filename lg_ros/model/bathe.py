@@ -89,8 +89,11 @@ def stage_coefficients(modal, h, out):
 
 
 @njit(cache=True, error_model='numpy')
-def _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, rs, contact, law, ch, p,
-              general):
+def _residual(g0, g1, z_lin, b, c, q, regime, p, general):
+    """G(z(g)) - g and the laws' slopes along it, at the forces g = (g0, g1)."""
+    zl0, zl1, zdl0, zdl1 = z_lin
+    q00, q01, q10, q11 = q
+    rs, contact, law, ch = regime
     w0 = q00 * g0 + q01 * g1
     w1 = q10 * g0 + q11 * g1
     if general is None:
@@ -107,19 +110,20 @@ _residual_inline = inline_copy(_residual)
 
 
 @njit(cache=True, error_model='numpy')
-def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, law, ch, p,
-           scale, general):
-    """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g.
+def _solve(z_lin, b, c, q, g, regime, p, scale, general):
+    """Newton for g = G(z(g)), z = z_lin - b Q g, zdot = zdot_lin - c Q g, from g.
 
-    Returns (iterations, Fs, Ft); iterations = -1 when it failed.
+    z_lin = (stroke, tire deflection, their rates) of the stage's linear part; q = Q
+    row-major; regime = (strut regime, tire contact, tire law, Hertz c), as the laws take
+    them. Returns (iterations, Fs, Ft); iterations = -1 when it failed.
     """
+    q00, q01, q10, q11 = q
+    g0, g1 = g
     tol = NEWTON_RTOL * scale
     if general is None:
-        r0, r1, al0, al1 = _residual(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11,
-                                     rs, contact, law, ch, p, general)
+        r0, r1, al0, al1 = _residual(g0, g1, z_lin, b, c, q, regime, p, general)
     else:
-        r0, r1, al0, al1 = _residual_inline(g0, g1, zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10,
-                                            q11, rs, contact, law, ch, p, general)
+        r0, r1, al0, al1 = _residual_inline(g0, g1, z_lin, b, c, q, regime, p, general)
     norm = max(abs(r0), abs(r1))
     iterations = 0
     while norm > tol:
@@ -142,11 +146,9 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
             t0 = g0 - lam * dg0
             t1 = g1 - lam * dg1
             if general is None:
-                tr0, tr1, tal0, tal1 = _residual(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q00, q01,
-                                                 q10, q11, rs, contact, law, ch, p, general)
+                tr0, tr1, tal0, tal1 = _residual(t0, t1, z_lin, b, c, q, regime, p, general)
             else:
-                tr0, tr1, tal0, tal1 = _residual_inline(t0, t1, zl0, zl1, zdl0, zdl1, b, c, q00,
-                                                        q01, q10, q11, rs, contact, law, ch, p,
+                tr0, tr1, tal0, tal1 = _residual_inline(t0, t1, z_lin, b, c, q, regime, p,
                                                         general)
             tnorm = max(abs(tr0), abs(tr1))
             if tnorm < norm or tnorm <= tol:
@@ -161,23 +163,25 @@ def _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0, g1, rs, contact, 
 
 
 @njit(cache=True, error_model='numpy')
-def _lift_inputs(zl0, zl1, zdl0, zdl1, b, c, coefs, row, stage, z_fuselage, lift0, lift_k):
+def _lift_inputs(z_lin, b, c, coefs, row, stage, z_fuselage, lift0, lift_k):
     """A stage's Newton inputs with the lift L = lift0 + lift_k*u0 on the fuselage node
     eliminated. u0 is affine in (Fs, Ft, L) like z, so L solves in closed form,
     L = lift_c - kappa*(Q_s2*Fs + Q_d2*Ft), and the 2-unknown Newton keeps its shape on the
-    Schur complement. z_fuselage is u0 of the stage's linear part. Returns (zl0, zl1, zdl0,
-    zdl1, Q00, Q01, Q10, Q11, lift_c, kappa)."""
+    Schur complement. z_fuselage is u0 of the stage's linear part. Returns (z_lin, Q,
+    lift_c, kappa) as _solve takes them."""
+    zl0, zl1, zdl0, zdl1 = z_lin
     n = coefs.shape[2] - N_STAGE_EXTRA
     q02 = coefs[row, stage, n + 4]
     q12 = coefs[row, stage, n + 5]
     den = 1.0 + lift_k * b * coefs[row, stage, n + 6]
     lift_c = (lift0 + lift_k * z_fuselage) / den
     kappa = lift_k * b / den
-    return (zl0 - b * q02 * lift_c, zl1 - b * q12 * lift_c, zdl0 - c * q02 * lift_c,
-            zdl1 - c * q12 * lift_c, coefs[row, stage, n] - kappa * q02 * q02,
-            coefs[row, stage, n + 1] - kappa * q02 * q12,
-            coefs[row, stage, n + 2] - kappa * q12 * q02,
-            coefs[row, stage, n + 3] - kappa * q12 * q12, lift_c, kappa)
+    return ((zl0 - b * q02 * lift_c, zl1 - b * q12 * lift_c, zdl0 - c * q02 * lift_c,
+             zdl1 - c * q12 * lift_c),
+            (coefs[row, stage, n] - kappa * q02 * q02,
+             coefs[row, stage, n + 1] - kappa * q02 * q12,
+             coefs[row, stage, n + 2] - kappa * q12 * q02,
+             coefs[row, stage, n + 3] - kappa * q12 * q12), lift_c, kappa)
 
 
 @njit(cache=True, error_model='numpy')
@@ -188,14 +192,14 @@ def _lift(coefs, row, stage, lift_c, kappa, fs, ft):
 
 
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
-def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, law, ch, p,
-            scale, general, lifted, lift0, lift_k):
-    """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces g
-    (dg_prev: their change over the previous step, to predict the Newton start); coefs[row]
-    are the step's stage_coefficients. With `lifted`, the honeycomb lift L = lift0 +
-    lift_k*u0 acts on the fuselage node too (otherwise the lift is constant and in the
-    modes' gravity); only a general gear (general given, laws.strut_law) can have it, so a
-    paper gear compiles the step without it.
+def advance(x, coefs, row, modal, g, dg_prev, h, regime, p, scale, general, lift):
+    """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces
+    g = (Fs, Ft) (dg_prev: their change over the previous step, to predict the Newton
+    start) in the laws' regime = (strut regime, tire contact, tire law, Hertz c); coefs[row]
+    are the step's stage_coefficients. With lift = (lifted, lift0, lift_k) lifted, the
+    honeycomb lift L = lift0 + lift_k*u0 acts on the fuselage node too (otherwise the lift
+    is constant and in the modes' gravity); only a general gear (general given,
+    laws.strut_law) can have it, so a paper gear compiles the step without it.
 
     Writes the mid point x[X_QM:X_QDDM + 1] and the end x[X_Q1:X_QDD1 + 1]. Returns (Newton
     iterations of both stages or -1 if either failed, Fs_m, Ft_m, Fs, Ft).
@@ -207,6 +211,9 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
     part's u0, summed in the predictor loops, and its force enters the correction loops.
     """
     n = x.shape[1]
+    g0, g1 = g
+    dg_prev0, dg_prev1 = dg_prev
+    lifted, lift0, lift_k = lift
     h1 = 0.5 * h
     b = 0.25 * h1 * h1
     c = 0.5 * h1
@@ -228,20 +235,20 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         zdl1 += modal[MODE_DEFLECTION, i] * qd
         if general is not None:
             zf += modal[MODE_FUSELAGE, i] * q
-    q00, q01, q10, q11 = coefs[row, 0, n], coefs[row, 0, n + 1], coefs[row, 0, n + 2], \
-        coefs[row, 0, n + 3]
-    lift_c = kappa = lift = 0.0
+    z_lin = (zl0, zl1, zdl0, zdl1)
+    q = (coefs[row, 0, n], coefs[row, 0, n + 1], coefs[row, 0, n + 2], coefs[row, 0, n + 3])
+    lift_c = kappa = lift_force = 0.0
     if general is not None:
         if lifted:
-            zl0, zl1, zdl0, zdl1, q00, q01, q10, q11, lift_c, kappa = _lift_inputs(
-                zl0, zl1, zdl0, zdl1, b, c, coefs, row, 0, zf, lift0, lift_k)
-    it1, gm0, gm1 = _solve(zl0, zl1, zdl0, zdl1, b, c, q00, q01, q10, q11, g0 + 0.5 * dg_prev0,
-                           g1 + 0.5 * dg_prev1, rs, contact, law, ch, p, scale, general)
+            z_lin, q, lift_c, kappa = _lift_inputs(z_lin, b, c, coefs, row, 0, zf, lift0,
+                                                   lift_k)
+    it1, gm0, gm1 = _solve(z_lin, b, c, q, (g0 + 0.5 * dg_prev0, g1 + 0.5 * dg_prev1), regime,
+                           p, scale, general)
     if it1 < 0:
         return -1, g0, g1, g0, g1
     if general is not None:
         if lifted:
-            lift = _lift(coefs, row, 0, lift_c, kappa, gm0, gm1)
+            lift_force = _lift(coefs, row, 0, lift_c, kappa, gm0, gm1)
     # Stage 1's correction, then stage 2, BDF over (t, t + h/2, t + h):
     # qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
     c1 = 1.0 / h
@@ -255,7 +262,7 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         else:
             acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
                                                      + modal[MODE_DEFLECTION, i] * gm1
-                                                     + modal[MODE_FUSELAGE, i] * lift)
+                                                     + modal[MODE_FUSELAGE, i] * lift_force)
         qm = x[X_QM, i] + b * acc
         qdm = x[X_QDM, i] + c * acc
         x[X_QDDM, i] = acc
@@ -274,19 +281,19 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         zdl1 += modal[MODE_DEFLECTION, i] * qd
         if general is not None:
             zf += modal[MODE_FUSELAGE, i] * q
-    q00, q01, q10, q11 = coefs[row, 1, n], coefs[row, 1, n + 1], coefs[row, 1, n + 2], \
-        coefs[row, 1, n + 3]
+    z_lin = (zl0, zl1, zdl0, zdl1)
+    q = (coefs[row, 1, n], coefs[row, 1, n + 1], coefs[row, 1, n + 2], coefs[row, 1, n + 3])
     if general is not None:
         if lifted:
-            zl0, zl1, zdl0, zdl1, q00, q01, q10, q11, lift_c, kappa = _lift_inputs(
-                zl0, zl1, zdl0, zdl1, 1.0, c3, coefs, row, 1, zf, lift0, lift_k)
-    it2, ge0, ge1 = _solve(zl0, zl1, zdl0, zdl1, 1.0, c3, q00, q01, q10, q11, 2.0 * gm0 - g0,
-                           2.0 * gm1 - g1, rs, contact, law, ch, p, scale, general)
+            z_lin, q, lift_c, kappa = _lift_inputs(z_lin, 1.0, c3, coefs, row, 1, zf, lift0,
+                                                   lift_k)
+    it2, ge0, ge1 = _solve(z_lin, 1.0, c3, q, (2.0 * gm0 - g0, 2.0 * gm1 - g1), regime, p,
+                           scale, general)
     if it2 < 0:
         return -1, gm0, gm1, g0, g1
     if general is not None:
         if lifted:
-            lift = _lift(coefs, row, 1, lift_c, kappa, ge0, ge1)
+            lift_force = _lift(coefs, row, 1, lift_c, kappa, ge0, ge1)
     for i in range(n):
         if general is None:
             q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
@@ -294,7 +301,7 @@ def advance(x, coefs, row, modal, g0, g1, dg_prev0, dg_prev1, h, rs, contact, la
         else:
             q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
                                                  + modal[MODE_DEFLECTION, i] * ge1
-                                                 + modal[MODE_FUSELAGE, i] * lift)
+                                                 + modal[MODE_FUSELAGE, i] * lift_force)
         x[X_Q1, i] = q
         x[X_QD1, i] += c3 * q
         x[X_QDD1, i] += c3 * x[X_QD1, i]

@@ -115,14 +115,12 @@ def lift_coefficients(hs, gp):
 @njit(cache=True, error_model='numpy')
 def advance_in_regime(x, coefs, row, modal, fs, ft, dfs, dft, h, hs, p, scale, general):
     """bathe.advance in the regimes of hs (the honeycomb's too)."""
-    rs = int(hs[HS_STRUT])
-    contact = hs[HS_CONTACT] > 0.0
-    law = int(hs[HS_LAW])
-    lifted, lift0, lift_k = False, 0.0, 0.0
+    lift = (False, 0.0, 0.0)
     if general is not None:
-        lifted, lift0, lift_k = lift_coefficients(hs, general[0])
-    return advance(x, coefs, row, modal, fs, ft, dfs, dft, h, rs, contact, law, hs[HS_C_HERTZ],
-                   p, scale, general, lifted, lift0, lift_k)
+        lift = lift_coefficients(hs, general[0])
+    regime = (int(hs[HS_STRUT]), hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ])
+    return advance(x, coefs, row, modal, (fs, ft), (dfs, dft), h, regime, p, scale, general,
+                   lift)
 
 
 advance_in_regime_inline = inline_copy(advance_in_regime)

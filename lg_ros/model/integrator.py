@@ -626,9 +626,9 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
         # time), and inlining the wrapper changes the paper gear's last bits.
         if general is None:
             it, _, _, fs_end, ft_end = advance(
-                x, coefs, row, modal, m.fs, m.ft, m.fs_rate * h, m.ft_rate * h, h,
-                int(hs[HS_STRUT]), hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p,
-                scale, general, False, 0.0, 0.0)
+                x, coefs, row, modal, (m.fs, m.ft), (m.fs_rate * h, m.ft_rate * h), h,
+                (int(hs[HS_STRUT]), hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ]), p,
+                scale, general, (False, 0.0, 0.0))
         else:
             it, _, _, fs_end, ft_end = advance_in_regime_inline(
                 x, coefs, row, modal, m.fs, m.ft, m.fs_rate * h, m.ft_rate * h, h, hs, p,
