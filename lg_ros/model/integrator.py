@@ -598,8 +598,7 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     rungs = ladder_h.shape[0]
     x = np.empty((N_STATE_ROWS, modal.shape[1]))
     work = np.empty(6 * modal.shape[1])
-    for i in range(N_METRICS):
-        metrics[i] = np.nan
+    metrics[:] = np.nan
     scale = p[I_PRELOAD] + 1.0
     hs = np.empty(N_HS)
     acc = np.empty(_N_ACC)
@@ -705,6 +704,13 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     _finish_metrics(metrics, acc, (law_switches, events, newton_max, newton_total, steps,
                                    rejected, trials))
     metrics[M_DRIFT] = drift
+    return _final_status(metrics, status, bottomed, m, u0_hist, dt_out, p)
+
+
+@njit(cache=True, error_model='numpy')
+def _final_status(metrics, status, bottomed, m, u0_hist, dt_out, p):
+    """The drop's status (a drop that bottomed on the way is BOTTOMED); a good drop's final
+    displacement and t_b into metrics."""
     if status == OK and bottomed:
         status = BOTTOMED
     if status != OK:
