@@ -50,14 +50,23 @@ class RosClient:
             raise TimeoutError(f'{name} did not come up within {timeout} s')
         return client
 
-    def call(self, client, request, timeout: float = 300.0):
-        future = client.call_async(request)
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise TimeoutError(f'{client.srv_name}: no answer within {timeout} s')
+    def call(self, client, request, timeout: float = 300.0, resend: float = 30.0):
+        """The first answer to `request`, sent again every `resend` s until one comes.
+
+        A server drops a response whose reader it has not matched yet, so a request sent
+        soon after discovery can go unanswered on a loaded machine; lg_ros's own clients
+        re-send for the same reason."""
+        start = time.monotonic()
+        futures = [client.call_async(request)]
+        while not any(f.done() for f in futures):
+            now = time.monotonic()
+            if now > start + timeout:
+                raise TimeoutError(f'{client.srv_name}: no answer within {timeout} s '
+                                   f'({len(futures)} requests)')
+            if now > start + resend * len(futures):
+                futures.append(client.call_async(request))
             time.sleep(0.005)
-        return future.result()
+        return next(f for f in futures if f.done()).result()
 
     def close(self) -> None:
         import rclpy
