@@ -28,7 +28,10 @@ class LevelProgressBar:
         if self.bar is None or key != self.level:
             self.close()
             self.level = key
-            self.bar = tqdm(total=max(1, cells_total), file=sys.stderr, dynamic_ncols=True,
+            # What was done before the bar appeared (the polish's cached drops, a resumed
+            # run's cells) is its `initial`, so the rate counts only work done since.
+            self.bar = tqdm(total=max(1, cells_total), initial=cells_done, file=sys.stderr,
+                            dynamic_ncols=True,
                             unit='cell' if stage == 'map' else 'drop',
                             desc=_STAGE_NAMES.get(stage,
                                                   f'SCM level {level + 1}/{max(1, levels)}'))

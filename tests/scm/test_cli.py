@@ -4,6 +4,7 @@ import json
 import re
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -98,3 +99,14 @@ def test_the_bar_names_each_stage_and_starts_a_new_bar_for_it(capsys):
     for name, count in [('SCM level 1/2', '5/10'), ('SCM level 2/2', '50/100'),
                         ('SCM polish', '300/3000'), ('publishing drops', '1/17')]:
         assert re.search(rf'{re.escape(name)}.*{count}', err), (name, err)
+
+
+def test_the_rate_counts_only_what_was_done_since_the_bar_appeared(capsys):
+    from lg_ros.progress_bar import LevelProgressBar
+    bar = LevelProgressBar(enabled=True)
+    bar.show(1, 2, 208, 2099, 'running', 'polish')     # cached drops, counted at once
+    time.sleep(0.2)
+    bar.show(1, 2, 210, 2099, 'running', 'polish')
+    bar.close()
+    rates = [float(r) for r in re.findall(r'([0-9.]+)drop/s', capsys.readouterr().err)]
+    assert rates and max(rates) < 100, rates     # 2 drops in 0.2 s, not 208 in no time
