@@ -5,25 +5,31 @@ import numpy as np
 from numba import njit
 
 
-def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256) -> np.ndarray:
+def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256,
+                  known: int = 0) -> np.ndarray:
     """Sorted indices of the rows of F (n, m) that no other ok row dominates (minimisation).
 
     Rows with ok False (or non-finite objectives) are never returned and dominate nothing.
     Identical rows do not dominate each other, so duplicates are all kept.
+    The first `known` rows may be a front found before (none dominates another): they are
+    then compared with the other rows only, which costs a front merged with a few new rows
+    next to nothing instead of its size squared.
     """
     F = np.asarray(F, dtype=float)
     valid = np.all(np.isfinite(F), axis=1)
     if ok is not None:
         valid &= np.asarray(ok, dtype=bool)
     idx = np.flatnonzero(valid)
+    old, idx = idx[idx < known], idx[idx >= known]
     G = F[idx]
     # A dominating row has a smaller (floating, hence monotone) sum, or an equal sum and is
     # lexicographically smaller, so in this order every row's dominators come before it;
     # and a dominated row always has a non-dominated dominator, so comparing each block of
-    # rows with the front found so far and with its own survivors is enough.
+    # rows with the front found so far and with its own survivors is enough. The known
+    # front's rows count as found before, dominated or not: whatever they dominate is.
     order = np.lexsort(tuple(G[:, ::-1].T) + (G.sum(axis=1),))
-    front = np.empty((0, G.shape[1]))
-    kept: list[np.ndarray] = []
+    front = F[old]
+    kept: list[np.ndarray] = [np.arange(0)]
     for start in range(0, order.size, chunk):
         rows = order[start:start + chunk]
         block = G[rows]
@@ -32,7 +38,11 @@ def non_dominated(F: np.ndarray, ok: np.ndarray | None = None, chunk: int = 256)
         alive = ~dominated_by(block, block)
         kept.append(rows[alive])
         front = np.concatenate([front, block[alive]])
-    return np.sort(idx[np.concatenate(kept)]) if kept else idx
+    new = idx[np.concatenate(kept)]
+    # a known row dominated by any row is dominated by a non-dominated new one, as no known
+    # row dominates another
+    old = old[~dominated_by(F[new], F[old])]
+    return np.sort(np.concatenate([old, new]))
 
 
 def dominated_by(P: np.ndarray, Q: np.ndarray) -> np.ndarray:

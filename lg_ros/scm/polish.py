@@ -112,6 +112,7 @@ class _Evaluator:
         self.phase = self.total              # the spending limit of the current phase
         self.seen_x: list[np.ndarray] = []
         self.seen_f: list[np.ndarray] = []
+        self.known = 0                       # leading seen rows that are a front already
 
     @property
     def spent(self) -> int:
@@ -145,8 +146,9 @@ class _Evaluator:
         """The non-dominated designs of everything seen (merged in as it comes: the front
         of a union is the front of the old front and the new rows)."""
         X, F = np.concatenate(self.seen_x), np.concatenate(self.seen_f)
-        keep = _unique_rows(X, non_dominated(F))
+        keep = _unique_rows(X, non_dominated(F, known=self.known))
         self.seen_x, self.seen_f = [X[keep]], [F[keep]]
+        self.known = len(keep)
         return X[keep], F[keep]
 
     def front_x(self) -> np.ndarray:

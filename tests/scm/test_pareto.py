@@ -20,6 +20,19 @@ def test_non_dominated_matches_brute_force(n, m):
     np.testing.assert_array_equal(non_dominated(F), _brute(F))
 
 
+@pytest.mark.parametrize('m', [2, 3, 4])
+def test_a_known_front_merged_with_new_rows_matches_brute_force(m):
+    rng = np.random.default_rng(m)
+    F = rng.random((800, m)).round(2)
+    front = F[non_dominated(F)]
+    new = np.concatenate([rng.random((60, m)).round(2), front[::9], front[:5] - 0.01])
+    U = np.concatenate([front, new])
+    ok = rng.random(len(U)) > 0.05
+    np.testing.assert_array_equal(non_dominated(U, known=len(front)), _brute(U))
+    np.testing.assert_array_equal(non_dominated(U, ok, known=len(front)),
+                                  np.flatnonzero(ok)[_brute(U[ok])])
+
+
 @pytest.mark.parametrize('seed', range(4))
 def test_dominated_by_matches_the_definition_pair_by_pair(seed):
     # Coarse integers give ties and duplicates; inf, -inf and NaN are what failed and
