@@ -49,6 +49,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from lg_ros.scm.descent import projected_descent
 from lg_ros.scm.explore import explore
@@ -344,28 +345,46 @@ def _gap_midpoints(X: np.ndarray, F: np.ndarray, lower: np.ndarray,
         return np.zeros((0, X.shape[1]))
     lo, hi = F.min(axis=0), F.max(axis=0)
     G = (F - lo) / np.where(hi > lo, hi - lo, 1.0)
-    pairs, lengths = [], []
-    for start in range(0, n, 256):
-        block = G[start:start + 256]
-        d = np.linalg.norm(block[:, None, :] - G[None], axis=2)
-        rows = np.arange(len(block))
-        for j in range(m):
-            ahead = np.where(G[None, :, j] > block[:, None, j], d, np.inf)
-            near = np.argmin(ahead, axis=1)
-            length = ahead[rows, near]
-            has = np.isfinite(length)
-            pairs.append(np.c_[start + rows[has], near[has]])
-            lengths.append(length[has])
-    pairs_arr = np.sort(np.concatenate(pairs), axis=1)
-    lengths_arr = np.concatenate(lengths)
+    near, length = _nearest_ahead(G)
+    has = np.isfinite(length)
+    # a pair found twice has one length (the distance is symmetric to the bit), so which
+    # copy unique keeps does not matter
+    pairs_arr = np.sort(np.c_[np.nonzero(has)[0], near[has]], axis=1)
     pairs_arr, first = np.unique(pairs_arr, axis=0, return_index=True)
-    lengths_arr = lengths_arr[first]
+    lengths_arr = length[has][first]
     keep = lengths_arr > GAP_FLOOR
     pairs_arr, lengths_arr = pairs_arr[keep], lengths_arr[keep]
     order = np.lexsort((pairs_arr[:, 1], pairs_arr[:, 0], -lengths_arr))[:n]
     x = (X - lower) / span
     mids = 0.5 * (x[pairs_arr[order, 0]] + x[pairs_arr[order, 1]])
     return mids[_unique_rows(mids, np.arange(len(mids)))]
+
+
+@njit(cache=True)
+def _nearest_ahead(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each row i and column j of G (n, m): the nearest row with a larger G[:, j] (the
+    lowest index of equally near ones; 0 where there is none) and its distance (inf).
+
+    Each pair's distance is computed once, for both rows; it is summed in column order,
+    as numpy's norm sums fewer than 8 columns, so the lengths are numpy's too.
+    """
+    n, m = G.shape
+    near = np.zeros((n, m), np.int64)
+    length = np.full((n, m), np.inf)
+    for i in range(n):
+        for p in range(i + 1, n):     # every row meets the others in index order
+            s = 0.0
+            for k in range(m):
+                t = G[i, k] - G[p, k]
+                s += t * t
+            d = np.sqrt(s)
+            for j in range(m):
+                if G[p, j] > G[i, j]:
+                    if d < length[i, j]:
+                        near[i, j], length[i, j] = p, d
+                elif G[i, j] > G[p, j] and d < length[p, j]:
+                    near[p, j], length[p, j] = i, d
+    return near, length
 
 
 def _row_keys(X: np.ndarray) -> list[bytes]:
