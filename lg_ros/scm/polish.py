@@ -340,7 +340,7 @@ def _gap_midpoints(X: np.ndarray, F: np.ndarray, lower: np.ndarray,
     gap shows as a long edge even where the front beside it is dense. The edges longer than
     GAP_FLOOR are taken longest first, as many as there are front points.
     """
-    n, m = F.shape
+    n = F.shape[0]
     if n < 2:
         return np.zeros((0, X.shape[1]))
     lo, hi = F.min(axis=0), F.max(axis=0)
