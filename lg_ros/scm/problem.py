@@ -61,9 +61,11 @@ class EvaluationCache:
         self.m = n_objectives
         self.constrained = is_constrained(problem)
         self._index: dict[bytes, int] = {}
-        self._x: list[np.ndarray] = []
-        self._f: list[np.ndarray] = []
-        self._ok: list[np.ndarray] = []
+        # Objectives and ok flags of every stored design, row = its index entry, in buffers
+        # that double when full: appending a batch costs its own rows, not the cache's.
+        self._f = np.zeros((0, 0))
+        self._ok = np.zeros(0, bool)
+        self._latest: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._reached = np.zeros(0, bool)   # per stored design: asked for in this process
         self._unreached = 0                 # preloaded designs no lookup has asked for yet
         self.lookups = 0
@@ -95,7 +97,7 @@ class EvaluationCache:
     def latest_batch(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Designs, objectives and ok flags of the batch stored last (what `on_batch`
         announces)."""
-        return self._x[-1], self._f[-1], self._ok[-1]
+        return self._latest
 
     def _store(self, X: np.ndarray, F: np.ndarray, ok: np.ndarray, reached: bool = True) -> None:
         if self.m is None:
@@ -106,10 +108,9 @@ class EvaluationCache:
         self._reached = np.concatenate([self._reached, np.full(self.size - base, reached)])
         if not reached:
             self._unreached += self.size - base
-        self._x.append(X)
-        self._f.append(F)
-        self._ok.append(ok)
-        self._flat = None
+        self._f = _appended(self._f, base, F)
+        self._ok = _appended(self._ok, base, ok)
+        self._latest = (X, F, ok)
 
     def fresh_prefix(self, X: np.ndarray) -> np.ndarray:
         """For each i, how many distinct designs of X[:i + 1] a lookup would reach first.
@@ -176,8 +177,7 @@ class EvaluationCache:
             first_time = np.unique(rows[~self._reached[rows]])
             self._reached[first_time] = True
             self._unreached -= first_time.size
-        Fall, okall = self._flat_arrays()
-        F, ok = Fall[rows], okall[rows]
+        F, ok = self._f[rows], self._ok[rows]
         if not self.constrained:
             return F, ok, np.zeros(len(rows))
         return F[:, :-1], ok, F[:, -1]
@@ -210,12 +210,15 @@ class EvaluationCache:
         if self.on_batch is not None:
             self.on_batch(self)
 
-    def _flat_arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        if getattr(self, '_flat', None) is None or self._flat[0].shape[0] != self.size:
-            if len(self._f) > 1:   # consolidate so lookups stay O(rows)
-                self._x = [np.concatenate(self._x)]
-                self._f = [np.concatenate(self._f)]
-                self._ok = [np.concatenate(self._ok)]
-            self._flat = (self._f[0], self._ok[0]) if self._f else (np.zeros((0, self.m or 0)),
-                                                                    np.zeros(0, bool))
-        return self._flat
+
+def _appended(buffer: np.ndarray, used: int, rows: np.ndarray) -> np.ndarray:
+    """`buffer` with `rows` written after its first `used` rows, reallocated at twice the
+    size when they do not fit."""
+    need = used + len(rows)
+    if need > len(buffer) or buffer.shape[1:] != rows.shape[1:]:
+        grown = np.empty((max(need, 2 * len(buffer)), *rows.shape[1:]), rows.dtype)
+        if used:
+            grown[:used] = buffer[:used]
+        buffer = grown
+    buffer[used:need] = rows
+    return buffer
