@@ -377,5 +377,8 @@ def track_episode(hs, d0, dd0, d, dd, h, tire_model, p):
                 hs[HS_RUN_MIN] = low
             if d >= hs[HS_RUN_MIN] + hyst and tire_model == TIRE_HERTZ:
                 hs[HS_IN_EPISODE] = 0.0
-    if d <= -hyst:
-        hs[HS_FLEW] = 1.0
+    # A flight's lowest point can lie inside a long step whose ends are both above -h.
+    if hs[HS_FLEW] == 0.0 and hs[HS_CONTACT] == 0.0:
+        low = min(d, hermite_extreme(d0, dd0, d, dd, h)) if dd0 < 0.0 <= dd else d
+        if low <= -hyst:
+            hs[HS_FLEW] = 1.0

@@ -131,6 +131,23 @@ def test_hybrid_switches_exactly_once_on_a_drop_without_bounce(baseline: GearPar
     assert hertz.law_switches == 0 and set(hertz.tire_mode[1:]) == {2}
 
 
+@pytest.mark.parametrize('end, flew', [(-0.95e-3, 1.0), (-0.3e-3, 0.0)])
+def test_a_flight_counts_by_its_lowest_point_inside_a_step(end: float, flew: float) -> None:
+    """MODEL.md §3: a touchdown starts a new impact episode only after d <= -h. A 25.6 ms
+    step of a flight can have both ends above -h and its lowest point below it (a seed-9
+    random design then re-touched down on the linear law: F1 1.5 % and t_b 0.3 s off)."""
+    from lg_ros.model.events import HS_CONTACT, HS_FLEW, N_HS, TIRE_HYBRID, track_episode
+    from lg_ros.model.laws import I_HYST, N_PARAMS
+    p = tuple(1e-3 if i == I_HYST else 0.0 for i in range(N_PARAMS))
+    hs = np.zeros(N_HS)
+    hs[HS_CONTACT] = 0.0
+    # from -0.9 mm falling at 0.05 m/s to -0.95 mm rising: the cubic dips to about -1.2 mm;
+    # from -0.2 mm at 0.01 m/s to -0.3 mm it stays above -0.4 mm
+    rate = 0.05 if flew else 0.01
+    track_episode(hs, -0.9e-3 if flew else -0.2e-3, -rate, end, rate, 25.6e-3, TIRE_HYBRID, p)
+    assert hs[HS_FLEW] == flew
+
+
 @pytest.mark.parametrize('model', MODELS)
 def test_structure_matches_the_references_own_build(baseline: GearParams, model: str) -> None:
     """structure.py against the Radau reference's Gauss-integrated build of MODEL.md §2."""
