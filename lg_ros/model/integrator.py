@@ -22,8 +22,10 @@ output grid. F1, the efficiency and the peaks come from the steps themselves (MO
 t_b is the one objective that a drift of u0 far below the step tolerance can move by half a
 swing: where a late swing peaks right at the band edge (MODEL.md §6). After the drop, the
 peaks that decide t_b are compared with the drift the steps may have added up; where one is
-too near the edge to tell, the drop is integrated again under a tighter displacement
-tolerance (refine_settling). The refinements run after the whole batch's first pass.
+too near the edge to tell, or where the last crossing of the band edge is so shallow that
+the error of u0 may move it by more than SETTLING_JUMP, the drop is integrated again under a
+tighter displacement tolerance (refine_settling). The refinements run after the whole
+batch's first pass.
 """
 from __future__ import annotations
 
@@ -45,7 +47,7 @@ from lg_ros.model.events import (EV_LIFT, EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LA
 from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, LIFT_ELASTIC, LIFT_FREE,
                                STRUT_BOTTOM_STOP, general_tuple, parameter_tuple, strut_law,
                                strut_parts, tire_law)
-from lg_ros.model.settling import settling_margin, settling_time
+from lg_ros.model.settling import settling_margin, settling_shift, settling_time
 
 __all__ = ['TIRE_LINEAR', 'TIRE_HERTZ', 'TIRE_HYBRID', 'TIRE_TABLE']
 
@@ -59,7 +61,12 @@ M_DRIFT, M_SETTLING_MARGIN, M_REFINED = 17, 18, 19
 # MODEL.md §12: the hub's peak |acceleration|, and when the honeycomb lift first falls to
 # zero, first comes back and falls to zero again (NaN where it does not)
 M_PEAK_HUB_ACC, M_LIFT_ZERO, M_LIFT_RETURN, M_LIFT_ZERO_2 = 20, 21, 22, 23
-N_METRICS = 24
+M_SETTLING_SHIFT = 24      # settling.settling_shift: how far the error of u0 may move t_b
+N_METRICS = 25
+
+# rows of a pass's fuselage history (2, samples): u0 every dt_out, and the local errors on
+# u0 of the steps that led up to each sample (settling.settling_shift)
+H_U0, H_ERROR = 0, 1
 
 # recorded columns (then u, v, a with n columns each)
 R_T, R_FS, R_FA, R_FL, R_FF, R_FT, R_S, R_SD, R_D, R_DD, R_MODE, R_LAW, R_LIFT = range(13)
@@ -78,7 +85,9 @@ MAX_CLIMB = 6              # rungs the next step may climb at once
 # edge than SETTLING_SAFETY times the drift. The drift, the sum of the accepted steps' local
 # errors on u0, overestimates the global error of u0 about threefold (median, 450 drops
 # against 1e-10 m tolerance runs), with a wide spread: 0.1 refines 2-4 % of the drops, 0.3
-# would refine 8 % and slow the paper-resolution SCM from about 45 s to 63 s.
+# would refine 8 % and slow the paper-resolution SCM from about 45 s to 63 s. It is also
+# integrated again where the error of u0 may move a shallow last crossing of the band edge by
+# more than SETTLING_JUMP (settling.settling_shift): there t_b moves smoothly with the error.
 SETTLING_SAFETY = 0.1
 SETTLING_JUMP = 0.005
 REFINE_FACTOR = 0.1
@@ -308,7 +317,7 @@ def _sample_fuselage(k_next, n_out, dt_out, t, h, fuselage, u0_hist):
     end = t + h + 1e-9 * dt_out
     while k_next <= n_out and k_next * dt_out <= end:
         th = min(max((k_next * dt_out - t) / h, 0.0), 1.0)
-        u0_hist[k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
+        u0_hist[H_U0, k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
         k_next += 1
     return k_next
 
@@ -393,7 +402,7 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal). A drop whose t_b is
     undecided at its tolerances is integrated again under tighter ones (refine_settling).
     """
-    u0_hist = np.empty(int(round(tf / dt_out)) + 1)
+    u0_hist = np.empty((2, int(round(tf / dt_out)) + 1))
     status = integrate_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                             stop_on_bottom, rec_every, rec, metrics, u0_hist)
     return refine_settling(status, gear, u_init, params, tire_model, tf, dt_out, tol_disp,
@@ -411,17 +420,22 @@ def integrate_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_v
                         general_tuple(params, gear[G_TABLES]))
     metrics[M_REFINED] = 0.0
     metrics[M_SETTLING_MARGIN] = np.inf
+    metrics[M_SETTLING_SHIFT] = 0.0
     if status == OK and gear[G_LADDER_H].shape[0] > 1:
-        metrics[M_SETTLING_MARGIN] = settling_margin(u0_hist, params[I_BAND],
+        metrics[M_SETTLING_MARGIN] = settling_margin(u0_hist[H_U0], params[I_BAND],
                                                      int(round(SETTLING_JUMP / dt_out)))
+        metrics[M_SETTLING_SHIFT] = settling_shift(u0_hist[H_U0], u0_hist[H_ERROR], dt_out,
+                                                   params[I_BAND])
     return status
 
 
 @njit(cache=True, error_model='numpy')
 def needs_refining(status, metrics):
-    """t_b is undecided: a peak that decides it is within SETTLING_SAFETY drifts of the band."""
+    """t_b is undecided: a peak that decides it is within SETTLING_SAFETY drifts of the band,
+    or the error of u0 may move its crossing by more than SETTLING_JUMP."""
     return (status == OK and metrics[M_REFINED] < MAX_REFINEMENTS
-            and metrics[M_SETTLING_MARGIN] < SETTLING_SAFETY * metrics[M_DRIFT])
+            and (metrics[M_SETTLING_MARGIN] < SETTLING_SAFETY * metrics[M_DRIFT]
+                 or metrics[M_SETTLING_SHIFT] > SETTLING_JUMP))
 
 
 @njit(cache=True, error_model='numpy')
@@ -583,9 +597,10 @@ def _health(m):
 @njit(cache=True, error_model='numpy')
 def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, rec_every, rec, metrics, u0_hist, general):
-    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist; the
-    metrics include the drift, the sum of the accepted steps' local errors on u0. general
-    is the gear's §12 laws (laws.general_tuple), None for a paper gear.
+    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist[H_U0]
+    and the accepted steps' local errors on u0 into u0_hist[H_ERROR]; the metrics include
+    the drift, the sum of those errors. general is the gear's §12 laws
+    (laws.general_tuple), None for a paper gear.
 
     Each step: its length (the rung's, or _last_step), the trial (bathe.advance), accept or
     reject it on its error (_step_end, _next_rung), cut it at a switch inside
@@ -610,7 +625,8 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     drift = 0.0
     status = BOTTOMED if bottomed and stop_on_bottom else OK
-    u0_hist[0] = m.u0
+    u0_hist[H_U0, 0] = m.u0
+    u0_hist[H_ERROR] = 0.0
     if rec_every > 0:
         _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, shapes, p, work, general)
     k_next, rung, in_a_row = 1, 0, 0     # in_a_row: switches at the very start of a step
@@ -669,7 +685,8 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
         steps += 1
         if h > 0.0:
             k_first = k_next
-            k_next = _sample_fuselage(k_next, u0_hist.shape[0] - 1, dt_out, m.t, h,
+            u0_hist[H_ERROR, min(k_next, u0_hist.shape[1] - 1)] += fuselage_error
+            k_next = _sample_fuselage(k_next, u0_hist.shape[1] - 1, dt_out, m.t, h,
                                       (m.u0, m.v0, end[4], end[5]), u0_hist)
             if rec_every > 0:
                 _record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal,
@@ -716,7 +733,7 @@ def _final_status(metrics, status, bottomed, m, u0_hist, dt_out, p):
     if status != OK:
         return status
     metrics[M_FINAL_U0] = m.u0
-    metrics[M_SETTLING] = settling_time(u0_hist, dt_out, p[I_BAND])
+    metrics[M_SETTLING] = settling_time(u0_hist[H_U0], dt_out, p[I_BAND])
     return status
 
 
@@ -733,7 +750,7 @@ def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
     for b in prange(params.shape[0]):
         status[b] = integrate_pass(gear, u_inits[b], params[b], tire_model, tf, dt_out,
                                    tol_disp, tol_vel, stop_on_bottom, 0, no_record, metrics[b],
-                                   np.empty(n_out))
+                                   np.empty((2, n_out)))
     for _ in range(MAX_REFINEMENTS):
         again = np.array([b for b in range(params.shape[0])
                           if needs_refining(status[b], metrics[b])], dtype=np.int64)
@@ -741,4 +758,4 @@ def drop_batch(gear, u_inits, params, tire_model, tf, dt_out, tol_disp, tol_vel,
             b = again[j]
             status[b] = refine_once(gear, u_inits[b], params[b], tire_model, tf, dt_out,
                                     tol_disp, tol_vel, stop_on_bottom, 0, no_record,
-                                    metrics[b], np.empty(n_out))
+                                    metrics[b], np.empty((2, n_out)))

@@ -1,5 +1,5 @@
-"""t_b where it is undecided (MODEL.md §6): the band margin that asks for a refinement, and
-the refinement itself against the Radau reference."""
+"""t_b where it is undecided (MODEL.md §6): the band margin and the crossing's shift that ask
+for a refinement, and the refinement itself against the Radau reference."""
 from __future__ import annotations
 
 import math
@@ -8,7 +8,7 @@ import numpy as np
 
 from lg_ros.model import drop as drop_api
 from lg_ros.model import evaluate_designs, integrator, simulate_drop
-from lg_ros.model.settling import settling_margin
+from lg_ros.model.settling import settling_margin, settling_shift
 
 from support.accuracy_cases import GUARD, REFERENCE_RTOL, random_designs
 from support.radau_reference import reference_drop
@@ -53,6 +53,43 @@ def test_peaks_that_would_move_t_b_a_few_samples_do_not_count() -> None:
     u0[1002] = u0[1004] = 1.0 + 0.019
     assert math.isclose(settling_margin(u0, BAND, JUMP), 0.03, rel_tol=1e-6)
     assert math.isclose(settling_margin(u0, BAND, 0), 0.0001, rel_tol=1e-6)
+
+
+def _swing() -> np.ndarray:
+    """u0 sampled every 1 ms for 5 s, settling at 1 (band 0.02): a deviation of 0.2 that
+    falls linearly to 0 at 4 s, crossing the band edge at 3.6 s with a slope of 0.05 /s."""
+    t = np.arange(5001) * 1e-3
+    return 1.0 + 0.2 * np.clip(1.0 - t / 4.0, 0.0, None)
+
+
+def test_an_error_inside_the_band_moves_the_crossing_by_itself_over_the_slope() -> None:
+    errors = np.zeros(5001)
+    errors[4500] = 1e-5
+    assert math.isclose(settling_shift(_swing(), errors, 1e-3, BAND), 1e-5 / 0.05,
+                        rel_tol=1e-6)
+
+
+def test_an_error_made_on_a_larger_swing_counts_as_much_less_as_the_swing_is_larger() -> None:
+    # at 1 s the deviation ahead is at most 0.15, 7.5 times the band
+    errors = np.zeros(5001)
+    errors[1000] = 1e-5
+    assert math.isclose(settling_shift(_swing(), errors, 1e-3, BAND),
+                        1e-5 * (0.02 / 0.15) / 0.05, rel_tol=1e-6)
+    assert settling_shift(np.ones(5001), errors, 1e-3, BAND) == 0.0
+
+
+def test_a_shallow_crossing_is_refined_to_the_reference(box_gear) -> None:
+    # Its last crossing of the band edge is shallow (2.8e-4 m/s): at the step tolerance alone
+    # its t_b came out 6.3 ms late, past the 5 ms guard, though no peak is near the edge.
+    name, params, design = random_designs(box_gear, 20, 8)[17]
+    metrics = np.empty((1, integrator.N_METRICS))
+    status = np.empty(1, dtype=np.int64)
+    drop_api._run_batch(params, 'two_mass', design[None], 'hybrid', metrics, status)
+    assert status[0] == integrator.OK and metrics[0, integrator.M_REFINED] >= 1
+
+    ev = evaluate_designs(params, [design], 'two_mass', 'hybrid')
+    ref = reference_drop(params, design, 'two_mass', 'hybrid', REFERENCE_RTOL)
+    assert abs(ev.metrics['settling_time'][0] - ref.objectives[3]) <= GUARD['settling_time']
 
 
 def test_an_undecided_settling_time_is_refined_to_the_reference(baseline) -> None:
