@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from lg_ros.model import drop as drop_api
 from lg_ros.model import evaluate_designs, integrator, simulate_drop
@@ -78,32 +79,24 @@ def test_an_error_made_on_a_larger_swing_counts_as_much_less_as_the_swing_is_lar
     assert settling_shift(np.ones(5001), errors, 1e-3, BAND) == 0.0
 
 
-def test_a_shallow_crossing_is_refined_to_the_reference(box_gear) -> None:
-    # Its last crossing of the band edge is shallow (2.8e-4 m/s): at the step tolerance alone
-    # its t_b came out 6.3 ms late, past the 5 ms guard, though no peak is near the edge.
-    name, params, design = random_designs(box_gear, 20, 8)[17]
-    metrics = np.empty((1, integrator.N_METRICS))
-    status = np.empty(1, dtype=np.int64)
-    drop_api._run_batch(params, 'two_mass', design[None], 'hybrid', metrics, status)
-    assert status[0] == integrator.OK and metrics[0, integrator.M_REFINED] >= 1
-
-    ev = evaluate_designs(params, [design], 'two_mass', 'hybrid')
-    ref = reference_drop(params, design, 'two_mass', 'hybrid', REFERENCE_RTOL)
-    assert abs(ev.metrics['settling_time'][0] - ref.objectives[3]) <= GUARD['settling_time']
-
-
-def test_an_undecided_settling_time_is_refined_to_the_reference(baseline) -> None:
+@pytest.mark.parametrize('seed, index, tire', [
     # Its late swings peak within 1 % of the band edge: at the step tolerance alone t_b came
     # out 0.24 s late, a swing later than the reference's.
-    name, params, design = random_designs(baseline, 50, 2026)[13]
+    (2026, 13, 'hertz'),
+    # Its last crossing of the band edge is shallow (2.8e-4 m/s), with no peak near the edge:
+    # at the step tolerance alone t_b came out 6.3 ms late, past the 5 ms guard.
+    (8, 17, 'hybrid')], ids=['peak-at-the-edge', 'shallow-crossing'])
+def test_an_undecided_settling_time_is_refined_to_the_reference(baseline, seed, index,
+                                                                tire) -> None:
+    name, params, design = random_designs(baseline, index + 1, seed)[index]
     metrics = np.empty((1, integrator.N_METRICS))
     status = np.empty(1, dtype=np.int64)
-    drop_api._run_batch(params, 'two_mass', design[None], 'hertz', metrics, status)
+    drop_api._run_batch(params, 'two_mass', design[None], tire, metrics, status)
     assert status[0] == integrator.OK and metrics[0, integrator.M_REFINED] >= 1
 
-    ev = evaluate_designs(params, [design], 'two_mass', 'hertz')
-    ref = reference_drop(params, design, 'two_mass', 'hertz', REFERENCE_RTOL)
+    ev = evaluate_designs(params, [design], 'two_mass', tire)
+    ref = reference_drop(params, design, 'two_mass', tire, REFERENCE_RTOL)
     assert abs(ev.metrics['settling_time'][0] - ref.objectives[3]) <= GUARD['settling_time']
-    r = simulate_drop(params, design, 'two_mass', 'hertz')
+    r = simulate_drop(params, design, 'two_mass', tire)
     assert np.array_equal(r.objectives, ev.objectives[0])
     assert all(np.array_equal(r.metrics[k], ev.metrics[k][0], equal_nan=True) for k in r.metrics)
