@@ -328,6 +328,13 @@ def apply_switch(hs, event, target, col, tire_model, p, s, sd, d, dd):
     return 0
 
 
+@njit(cache=True, error_model='numpy', inline='always')
+def _step_low(d0, dd0, d, dd, h):
+    """The lowest d over a step (d0, dd0) -> (d, dd): its end, or the Hermite interpolant's
+    minimum inside it where dd turns from falling to rising."""
+    return min(d, hermite_extreme(d0, dd0, d, dd, h)) if dd0 < 0.0 <= dd else d
+
+
 @njit(cache=True, error_model='numpy')
 def hermite_extreme(d0, dd0, d1, dd1, h):
     """Value at the interior stationary point of the cubic Hermite interpolant of d over a
@@ -372,13 +379,12 @@ def track_episode(hs, d0, dd0, d, dd, h, tire_model, p):
                 hs[HS_PHASE] = 1.0
                 hs[HS_RUN_MIN] = d
         else:
-            low = min(d, hermite_extreme(d0, dd0, d, dd, h)) if dd0 < 0.0 <= dd else d
+            low = _step_low(d0, dd0, d, dd, h)
             if low < hs[HS_RUN_MIN]:
                 hs[HS_RUN_MIN] = low
             if d >= hs[HS_RUN_MIN] + hyst and tire_model == TIRE_HERTZ:
                 hs[HS_IN_EPISODE] = 0.0
     # A flight's lowest point can lie inside a long step whose ends are both above -h.
     if hs[HS_FLEW] == 0.0 and hs[HS_CONTACT] == 0.0:
-        low = min(d, hermite_extreme(d0, dd0, d, dd, h)) if dd0 < 0.0 <= dd else d
-        if low <= -hyst:
+        if _step_low(d0, dd0, d, dd, h) <= -hyst:
             hs[HS_FLEW] = 1.0
