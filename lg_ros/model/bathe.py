@@ -191,6 +191,90 @@ def _lift(coefs, row, stage, lift_c, kappa, fs, ft):
     return lift_c - kappa * (coefs[row, stage, n + 4] * fs + coefs[row, stage, n + 5] * ft)
 
 
+# advance's three passes over the modes. They are inlined into it, so they compile under its
+# floating-point flags, as one function.
+@njit(cache=True, error_model='numpy', inline='always')
+def _trapezoidal_predictor(x, coefs, row, modal, h1, b, c, general):
+    """Stage 1's predictors at the mid point, and its linear part of the acceleration, into
+    x[X_QM:X_QDDM + 1]; returns the stage's linear (stroke, deflection, their rates) and
+    its linear u0 (summed for a general gear's lift only)."""
+    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
+    for i in range(x.shape[1]):
+        um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
+        vm = x[X_QD, i] + c * x[X_QDD, i]
+        acc = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
+                                  - modal[MODE_STIFFNESS, i] * um)
+        x[X_QM, i] = um
+        x[X_QDM, i] = vm
+        x[X_QDDM, i] = acc
+        q = um + b * acc
+        qd = vm + c * acc
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
+        if general is not None:
+            zf += modal[MODE_FUSELAGE, i] * q
+    return (zl0, zl1, zdl0, zdl1), zf
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _backward_predictor(x, coefs, row, modal, h, b, c, forces, general):
+    """Stage 1's correction by its forces (Fs, Ft, lift) into the mid point, then stage 2's
+    predictors, BDF over (t, t + h/2, t + h): qd1 = pv + c3 q1, qdd1 = pa + c3 qd1, with
+    its linear end into x[X_Q1:X_QDD1 + 1]. Returns what _trapezoidal_predictor does, for
+    stage 2."""
+    gm0, gm1, lift_force = forces
+    c1 = 1.0 / h
+    c2 = -4.0 / h
+    c3 = 3.0 / h
+    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
+    for i in range(x.shape[1]):
+        if general is None:
+            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                     + modal[MODE_DEFLECTION, i] * gm1)
+        else:
+            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
+                                                     + modal[MODE_DEFLECTION, i] * gm1
+                                                     + modal[MODE_FUSELAGE, i] * lift_force)
+        qm = x[X_QM, i] + b * acc
+        qdm = x[X_QDM, i] + c * acc
+        x[X_QDDM, i] = acc
+        x[X_QM, i] = qm
+        x[X_QDM, i] = qdm
+        pv = c1 * x[X_Q, i] + c2 * qm
+        pa = c1 * x[X_QD, i] + c2 * qdm
+        q = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa - (c3 + modal[MODE_DAMPING, i]) * pv)
+        x[X_QD1, i] = pv
+        x[X_QDD1, i] = pa
+        x[X_Q1, i] = q
+        qd = pv + c3 * q
+        zl0 += modal[MODE_STROKE, i] * q
+        zl1 += modal[MODE_DEFLECTION, i] * q
+        zdl0 += modal[MODE_STROKE, i] * qd
+        zdl1 += modal[MODE_DEFLECTION, i] * qd
+        if general is not None:
+            zf += modal[MODE_FUSELAGE, i] * q
+    return (zl0, zl1, zdl0, zdl1), zf
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _backward_correction(x, coefs, row, modal, c3, forces, general):
+    """Stage 2's correction by its forces (Fs, Ft, lift) into the end x[X_Q1:X_QDD1 + 1]."""
+    ge0, ge1, lift_force = forces
+    for i in range(x.shape[1]):
+        if general is None:
+            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                                 + modal[MODE_DEFLECTION, i] * ge1)
+        else:
+            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
+                                                 + modal[MODE_DEFLECTION, i] * ge1
+                                                 + modal[MODE_FUSELAGE, i] * lift_force)
+        x[X_Q1, i] = q
+        x[X_QD1, i] += c3 * q
+        x[X_QDD1, i] += c3 * x[X_QD1, i]
+
+
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def advance(x, coefs, row, modal, g, dg_prev, h, regime, p, scale, general, lift):
     """One composite step of length h from the modal state x[X_Q:X_QDD + 1] with forces
@@ -218,24 +302,7 @@ def advance(x, coefs, row, modal, g, dg_prev, h, regime, p, scale, general, lift
     b = 0.25 * h1 * h1
     c = 0.5 * h1
     # Stage 1, trapezoidal over h/2: predictors, then the linear part of the acceleration.
-    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
-    for i in range(n):
-        um = x[X_Q, i] + h1 * x[X_QD, i] + b * x[X_QDD, i]
-        vm = x[X_QD, i] + c * x[X_QDD, i]
-        acc = coefs[row, 0, i] * (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * vm
-                                  - modal[MODE_STIFFNESS, i] * um)
-        x[X_QM, i] = um
-        x[X_QDM, i] = vm
-        x[X_QDDM, i] = acc
-        q = um + b * acc
-        qd = vm + c * acc
-        zl0 += modal[MODE_STROKE, i] * q
-        zl1 += modal[MODE_DEFLECTION, i] * q
-        zdl0 += modal[MODE_STROKE, i] * qd
-        zdl1 += modal[MODE_DEFLECTION, i] * qd
-        if general is not None:
-            zf += modal[MODE_FUSELAGE, i] * q
-    z_lin = (zl0, zl1, zdl0, zdl1)
+    z_lin, zf = _trapezoidal_predictor(x, coefs, row, modal, h1, b, c, general)
     q = (coefs[row, 0, n], coefs[row, 0, n + 1], coefs[row, 0, n + 2], coefs[row, 0, n + 3])
     lift_c = kappa = lift_force = 0.0
     if general is not None:
@@ -249,39 +316,10 @@ def advance(x, coefs, row, modal, g, dg_prev, h, regime, p, scale, general, lift
     if general is not None:
         if lifted:
             lift_force = _lift(coefs, row, 0, lift_c, kappa, gm0, gm1)
-    # Stage 1's correction, then stage 2, BDF over (t, t + h/2, t + h):
-    # qd1 = pv + c3 q1, qdd1 = pa + c3 qd1.
-    c1 = 1.0 / h
-    c2 = -4.0 / h
+    # Stage 1's correction, then stage 2, BDF over (t, t + h/2, t + h).
     c3 = 3.0 / h
-    zl0 = zl1 = zdl0 = zdl1 = zf = 0.0
-    for i in range(n):
-        if general is None:
-            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
-                                                     + modal[MODE_DEFLECTION, i] * gm1)
-        else:
-            acc = x[X_QDDM, i] - coefs[row, 0, i] * (modal[MODE_STROKE, i] * gm0
-                                                     + modal[MODE_DEFLECTION, i] * gm1
-                                                     + modal[MODE_FUSELAGE, i] * lift_force)
-        qm = x[X_QM, i] + b * acc
-        qdm = x[X_QDM, i] + c * acc
-        x[X_QDDM, i] = acc
-        x[X_QM, i] = qm
-        x[X_QDM, i] = qdm
-        pv = c1 * x[X_Q, i] + c2 * qm
-        pa = c1 * x[X_QD, i] + c2 * qdm
-        q = coefs[row, 1, i] * (modal[MODE_GRAVITY, i] - pa - (c3 + modal[MODE_DAMPING, i]) * pv)
-        x[X_QD1, i] = pv
-        x[X_QDD1, i] = pa
-        x[X_Q1, i] = q
-        qd = pv + c3 * q
-        zl0 += modal[MODE_STROKE, i] * q
-        zl1 += modal[MODE_DEFLECTION, i] * q
-        zdl0 += modal[MODE_STROKE, i] * qd
-        zdl1 += modal[MODE_DEFLECTION, i] * qd
-        if general is not None:
-            zf += modal[MODE_FUSELAGE, i] * q
-    z_lin = (zl0, zl1, zdl0, zdl1)
+    z_lin, zf = _backward_predictor(x, coefs, row, modal, h, b, c, (gm0, gm1, lift_force),
+                                    general)
     q = (coefs[row, 1, n], coefs[row, 1, n + 1], coefs[row, 1, n + 2], coefs[row, 1, n + 3])
     if general is not None:
         if lifted:
@@ -294,15 +332,5 @@ def advance(x, coefs, row, modal, g, dg_prev, h, regime, p, scale, general, lift
     if general is not None:
         if lifted:
             lift_force = _lift(coefs, row, 1, lift_c, kappa, ge0, ge1)
-    for i in range(n):
-        if general is None:
-            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
-                                                 + modal[MODE_DEFLECTION, i] * ge1)
-        else:
-            q = x[X_Q1, i] - coefs[row, 1, i] * (modal[MODE_STROKE, i] * ge0
-                                                 + modal[MODE_DEFLECTION, i] * ge1
-                                                 + modal[MODE_FUSELAGE, i] * lift_force)
-        x[X_Q1, i] = q
-        x[X_QD1, i] += c3 * q
-        x[X_QDD1, i] += c3 * x[X_QD1, i]
+    _backward_correction(x, coefs, row, modal, c3, (ge0, ge1, lift_force), general)
     return it1 + it2, gm0, gm1, ge0, ge1

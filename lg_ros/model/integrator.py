@@ -376,9 +376,10 @@ def _lift_event_time(metrics, t, regime, target):
 
 
 @njit(cache=True, error_model='numpy')
-def _finish_metrics(metrics, acc, counts):
+def _finish_metrics(metrics, acc, counts, drift):
     (metrics[M_LAW_SWITCHES], metrics[M_EVENTS], metrics[M_NEWTON_MAX], metrics[M_NEWTON_TOTAL],
      metrics[M_STEPS], metrics[M_REJECTED], metrics[M_TRIALS]) = counts
+    metrics[M_DRIFT] = drift
     metrics[M_PEAK_TIRE] = acc[_A_PEAK_FT]
     metrics[M_PEAK_STRUT] = acc[_A_PEAK_FS]
     metrics[M_MAX_STROKE] = acc[_A_MAX_STROKE]
@@ -479,9 +480,16 @@ Motion = namedtuple('Motion', ['t', 's', 'sd', 'd', 'dd', 'u0', 'v0', 'a0', 'fs'
 
 
 @njit(cache=True, error_model='numpy', inline='always')
+def _drop_arrays(n):
+    """A drop's own arrays for n modes: the modal state (N_STATE_ROWS, n), _record's work
+    (6 n), the regimes (events.N_HS) and the accumulators (_N_ACC)."""
+    return np.empty((N_STATE_ROWS, n)), np.empty(6 * n), np.empty(N_HS), np.empty(_N_ACC)
+
+
+@njit(cache=True, error_model='numpy', inline='always')
 def _touchdown(x, hs, gear, u_init, p, tire_model, general):
-    """MODEL.md §4's state at touchdown: the modal state x[X_Q:X_QDD + 1] (without the
-    honeycomb lift's share) and the regimes hs; returns the Motion at t = 0."""
+    """MODEL.md §4's state at touchdown: the modal state x[X_Q:X_QDD + 1] and the regimes
+    hs; returns the Motion at t = 0 (its u0'' is _start_accumulators')."""
     modal, to_modal = gear[G_MODAL], gear[G_TO_MODAL]
     n = modal.shape[1]
     x[X_Q] = to_modal @ u_init
@@ -496,7 +504,23 @@ def _touchdown(x, hs, gear, u_init, p, tire_model, general):
         x[X_QDD, i] = (modal[MODE_GRAVITY, i] - modal[MODE_DAMPING, i] * x[X_QD, i]
                        - modal[MODE_STIFFNESS, i] * x[X_Q, i] - modal[MODE_STROKE, i] * fs
                        - modal[MODE_DEFLECTION, i] * ft)
+    if general is not None:
+        _lift_acceleration(x, hs, general[0], modal, u0)
     return Motion(0.0, s, sd, d, dd, u0, v0, 0.0, fs, ft, 0.0, 0.0)
+
+
+@njit(cache=True, error_model='numpy')
+def _start(x, hs, acc, gear, u_init, p, tire_model, general, u0_hist, rec_every, rec, work):
+    """The drop at touchdown (_touchdown): its first point in the accumulators acc, in
+    u0_hist (whose errors it clears) and, with rec_every > 0, in rec. Returns its Motion."""
+    modal, stress_misc = gear[G_MODAL], gear[G_STRESS_MISC]
+    m = _start_accumulators(acc, x, _touchdown(x, hs, gear, u_init, p, tire_model, general),
+                            modal, (stress_misc[0], stress_misc[1], stress_misc[2]))
+    u0_hist[H_U0, 0] = m.u0
+    u0_hist[H_ERROR] = 0.0
+    if rec_every > 0:
+        _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, gear[G_SHAPES], p, work, general)
+    return m
 
 
 @njit(cache=True, error_model='numpy', inline='always')
@@ -522,6 +546,18 @@ def _last_step(t, tf, modal, coefs):
     row = coefs.shape[0] - 1
     stage_coefficients(modal, h, coefs[row])
     return h, row
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _detect(hs, tire_model, p, m, end, h, general):
+    """The first switch inside the step from m to the end observation end:
+    events.detect_event's (fraction, event, target, column, level)."""
+    fuselage = (m.u0, m.v0, m.a0, end[4], end[5], end[6])
+    if general is None:
+        return detect_event(hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1], end[2],
+                            end[3], h, fuselage, general)
+    return detect_event_inline(hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1],
+                               end[2], end[3], h, fuselage, general)
 
 
 @njit(cache=True, error_model='numpy', inline='always')
@@ -566,10 +602,37 @@ def _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p, s
 
 
 @njit(cache=True, error_model='numpy', inline='always')
-def _switch(x, acc, hs, m, event, target, col, tire_model, p, modal, stress_misc, general):
+def _take(x, acc, m, h, end, fs_end, ft_end, hs, k_next, u0_hist, error, rec_every, rec,
+          work, dt_out, tire_model, p, modal, shapes, stress_misc, general):
+    """Take the step of length h > 0 to the end observation end: the output samples inside
+    it (u0 and its local error into u0_hist, recorded rows into rec), then
+    _advance_motion. Returns (the Motion at its end, the next output sample)."""
+    k_first = k_next
+    u0_hist[H_ERROR, min(k_next, u0_hist.shape[1] - 1)] += error
+    k_next = _sample_fuselage(k_next, u0_hist.shape[1] - 1, dt_out, m.t, h,
+                              (m.u0, m.v0, end[4], end[5]), u0_hist)
+    if rec_every > 0:
+        _record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal, shapes,
+                        p, work, general)
+    hub = _hub_step_peak(modal, x, h) if general is not None \
+        else _hub_acceleration(modal, x, X_QDD1)
+    m = _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p,
+                        stress_misc)
+    if general is not None:
+        track_crush(hs, m.u0, general[0])
+    return m, k_next
+
+
+@njit(cache=True, error_model='numpy', inline='always')
+def _switch(x, acc, hs, m, event, target, col, tire_model, p, modal, stress_misc, general,
+            metrics):
     """Apply the switch at the step start: the new law at the same state, so the forces
     jump and the acceleration follows (the lift is continuous at its switches); its forces
-    count in the peaks. Returns (tire-law switches made, the Motion after it)."""
+    count in the peaks, and a lift's switch times in metrics. Returns (tire-law switches
+    made, the Motion after it)."""
+    if general is not None:
+        if event == EV_LIFT:
+            _lift_event_time(metrics, m.t, int(hs[HS_LIFT]), target)
     switched = apply_switch(hs, event, target, col, tire_model, p, m.s, m.sd, m.d, m.dd)
     fs = strut_law(m.s, m.sd, int(hs[HS_STRUT]), p, general)[0]
     ft = tire_law(m.d, m.dd, hs[HS_CONTACT] > 0.0, int(hs[HS_LAW]), hs[HS_C_HERTZ], p,
@@ -597,38 +660,24 @@ def _health(m):
 @njit(cache=True, error_model='numpy')
 def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                stop_on_bottom, rec_every, rec, metrics, u0_hist, general):
-    """One integration of the drop (drop_one's arguments), u0 sampled into u0_hist[H_U0]
-    and the accepted steps' local errors on u0 into u0_hist[H_ERROR]; the metrics include
-    the drift, the sum of those errors. general is the gear's §12 laws
-    (laws.general_tuple), None for a paper gear.
-
-    Each step: its length (the rung's, or _last_step), the trial (bathe.advance), accept or
-    reject it on its error (_step_end, _next_rung), cut it at a switch inside
-    (_split_at_switch), take it (_advance_motion), apply the switch (_switch), check the
-    state (_health). The drop's scalars at a step's start ride in one Motion."""
+    """One integration of the drop (drop_one's arguments): u0 and the accepted steps' local
+    errors on it into u0_hist, their sum (the drift) into metrics. general is the gear's
+    §12 laws (laws.general_tuple), None for a paper gear. Each step: the trial
+    (bathe.advance), accept or reject it on its error (_step_end, _next_rung), find a
+    switch inside (_detect) and cut the step there (_split_at_switch), take it (_take),
+    apply the switch (_switch), check the state (_health), its scalars in one Motion."""
     modal, shapes, ladder_h = gear[G_MODAL], gear[G_SHAPES], gear[G_LADDER_H]
     coefs = gear[G_COEFS].copy()  # its free row is this drop's: drops run in parallel
     stress_misc = (gear[G_STRESS_MISC][0], gear[G_STRESS_MISC][1], gear[G_STRESS_MISC][2])
-    p = parameter_tuple(params)
-    rungs = ladder_h.shape[0]
-    x = np.empty((N_STATE_ROWS, modal.shape[1]))
-    work = np.empty(6 * modal.shape[1])
+    p, rungs = parameter_tuple(params), ladder_h.shape[0]
+    x, work, hs, acc = _drop_arrays(modal.shape[1])
     metrics[:] = np.nan
     scale = p[I_PRELOAD] + 1.0
-    hs = np.empty(N_HS)
-    acc = np.empty(_N_ACC)
-    m = _touchdown(x, hs, gear, u_init, p, tire_model, general)
-    if general is not None:
-        _lift_acceleration(x, hs, general[0], modal, m.u0)
-    m = _start_accumulators(acc, x, m, modal, stress_misc)
+    m = _start(x, hs, acc, gear, u_init, p, tire_model, general, u0_hist, rec_every, rec, work)
     bottomed = hs[HS_STRUT] == STRUT_BOTTOM_STOP
     law_switches = events = newton_max = newton_total = steps = rejected = trials = 0
     drift = 0.0
     status = BOTTOMED if bottomed and stop_on_bottom else OK
-    u0_hist[H_U0, 0] = m.u0
-    u0_hist[H_ERROR] = 0.0
-    if rec_every > 0:
-        _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, shapes, p, work, general)
     k_next, rung, in_a_row = 1, 0, 0     # in_a_row: switches at the very start of a step
     end_tol = 1e-9 * ladder_h[0]
     rung_growth = (ladder_h[1] / ladder_h[0]) ** ERROR_ORDER if rungs > 1 else 1.0
@@ -636,9 +685,6 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
         h, row = ladder_h[rung], rung
         if m.t + h > tf - end_tol:
             h, row = _last_step(m.t, tf, modal, coefs)
-        # The paper gear calls bathe.advance directly: a wrapper between them is one more
-        # call whose arrays' references are counted atomically (about 5 % of its drops'
-        # time), and inlining the wrapper changes the paper gear's last bits.
         if general is None:
             it, _, _, fs_end, ft_end = advance(
                 x, coefs, row, modal, (m.fs, m.ft), (m.fs_rate * h, m.ft_rate * h), h,
@@ -650,26 +696,16 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
                 scale, general)
         trials += 1
         if it < 0 and rung > 0:       # the force iteration may need a shorter step
-            rung -= 1
-            rejected += 1
+            rung, rejected = rung - 1, rejected + 1
             continue
         if it < 0:
             status = NEWTON_FAILED
             break
         ratio, end, fuselage_error = _step_end(modal, x, h, tol_disp, tol_vel)
         if ratio > 1.0 and rung > 0:
-            rung = _next_rung(rung, ratio, rungs, rung_growth)
-            rejected += 1
+            rung, rejected = _next_rung(rung, ratio, rungs, rung_growth), rejected + 1
             continue
-        fuselage = (m.u0, m.v0, m.a0, end[4], end[5], end[6])
-        if general is None:
-            theta, event, target, col, level = detect_event(
-                hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1], end[2], end[3], h,
-                fuselage, general)
-        else:
-            theta, event, target, col, level = detect_event_inline(
-                hs, tire_model, p, m.s, m.sd, m.d, m.dd, end[0], end[1], end[2], end[3], h,
-                fuselage, general)
+        theta, event, target, col, level = _detect(hs, tire_model, p, m, end, h, general)
         if event != EV_NONE and theta < 1.0 - 1e-9 and in_a_row < MAX_SPLITS:
             it, h, located, fs_end, ft_end, end, in_a_row = _split_at_switch(
                 x, coefs, modal, ladder_h, m, h, theta, col, level, hs, p, scale, general,
@@ -684,50 +720,33 @@ def _integrate(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
         newton_total += it
         steps += 1
         if h > 0.0:
-            k_first = k_next
-            u0_hist[H_ERROR, min(k_next, u0_hist.shape[1] - 1)] += fuselage_error
-            k_next = _sample_fuselage(k_next, u0_hist.shape[1] - 1, dt_out, m.t, h,
-                                      (m.u0, m.v0, end[4], end[5]), u0_hist)
-            if rec_every > 0:
-                _record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal,
-                                shapes, p, work, general)
-            hub = _hub_step_peak(modal, x, h) if general is not None \
-                else _hub_acceleration(modal, x, X_QDD1)
-            m = _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p,
-                                stress_misc)
+            m, k_next = _take(x, acc, m, h, end, fs_end, ft_end, hs, k_next, u0_hist,
+                              fuselage_error, rec_every, rec, work, dt_out, tire_model, p,
+                              modal, shapes, stress_misc, general)
             drift += fuselage_error
-            if general is not None:
-                track_crush(hs, m.u0, general[0])
         if event != EV_NONE:
             events += 1
-            if general is not None:
-                if event == EV_LIFT:
-                    _lift_event_time(metrics, m.t, int(hs[HS_LIFT]), target)
             switched, m = _switch(x, acc, hs, m, event, target, col, tire_model, p, modal,
-                                  stress_misc, general)
+                                  stress_misc, general, metrics)
             law_switches += switched
             bottomed = bottomed or hs[HS_STRUT] == STRUT_BOTTOM_STOP
-            rung = 0
-            if bottomed and stop_on_bottom:
-                status = BOTTOMED
+            rung, status = 0, BOTTOMED if bottomed and stop_on_bottom else status
         else:
             rung = _next_rung(rung, ratio, rungs, rung_growth)
-        if status == OK:
-            status = _health(m)
+        status = _health(m) if status == OK else status
         if status != OK:
             metrics[M_FAIL_TIME] = m.t
-    if status == NEWTON_FAILED:
-        metrics[M_FAIL_TIME] = m.t
     _finish_metrics(metrics, acc, (law_switches, events, newton_max, newton_total, steps,
-                                   rejected, trials))
-    metrics[M_DRIFT] = drift
+                                   rejected, trials), drift)
     return _final_status(metrics, status, bottomed, m, u0_hist, dt_out, p)
 
 
 @njit(cache=True, error_model='numpy')
 def _final_status(metrics, status, bottomed, m, u0_hist, dt_out, p):
-    """The drop's status (a drop that bottomed on the way is BOTTOMED); a good drop's final
-    displacement and t_b into metrics."""
+    """The drop's status (a drop that bottomed on the way is BOTTOMED); when a force
+    iteration failed, its time, and a good drop's final displacement and t_b into metrics."""
+    if status == NEWTON_FAILED:
+        metrics[M_FAIL_TIME] = m.t
     if status == OK and bottomed:
         status = BOTTOMED
     if status != OK:
