@@ -192,7 +192,9 @@ def _lift(coefs, row, stage, lift_c, kappa, fs, ft):
 
 
 # advance's three passes over the modes. They are inlined into it, so they compile under its
-# floating-point flags, as one function.
+# floating-point flags, as one function. The modal force of the corrections is written out
+# in each loop: as a helper of its own, inlined, LLVM fuses its multiply-adds otherwise and
+# every drop's last bits change.
 @njit(cache=True, error_model='numpy', inline='always')
 def _trapezoidal_predictor(x, coefs, row, modal, h1, b, c, general):
     """Stage 1's predictors at the mid point, and its linear part of the acceleration, into
