@@ -77,6 +77,11 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
     optimiser_state = runs.state_dir(bags_dir, options.resume_from or run_name)
     if options.resume_from and not optimiser_state.is_dir():
         raise LgError(f'--resume-from {options.resume_from}: no optimiser state {optimiser_state}')
+    if not options.resume_from and optimiser_state.is_dir() and any(optimiser_state.iterdir()):
+        # A new run would resume from it silently, and its bag lack the earlier evaluations.
+        raise LgError(f'{optimiser_state} holds the optimiser state of an earlier run '
+                      f'{run_name!r}; continue it with --resume-from {run_name} and a new '
+                      f'--run-name, or remove that directory to start afresh')
     log_dir = runs.log_dir(bags_dir, run_name)
     domain_id = private_domain_id()
     files = {node: options.params_files.get(node) or config_path(f'{node}.yaml')

@@ -275,4 +275,11 @@ def test_pipeline_resume_needs_the_state_and_never_reuses_a_bag(tmp_path) -> Non
         run_pipeline(PipelineOptions(run_name='old', bags_dir=tmp_path))
     with pytest.raises(LgError, match=r'--resume-from old: no optimiser state .*old\.state'):
         run_pipeline(PipelineOptions(run_name='new', bags_dir=tmp_path, resume_from='old'))
-    assert sorted(p.name for p in tmp_path.iterdir()) == ['old']
+    # an earlier run's state whose bag is gone: a new run of that name would resume from it
+    (tmp_path / 'gone.state').mkdir()
+    (tmp_path / 'gone.state' / 'drop_ids').write_text('17\n')
+    with pytest.raises(LgError, match=r'gone\.state holds the optimiser state.*--resume-from gone'):
+        run_pipeline(PipelineOptions(run_name='gone', bags_dir=tmp_path))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['gone.state', 'old']
+    assert (tmp_path / 'gone.state' / 'drop_ids').read_text() == '17\n'
+
