@@ -71,6 +71,7 @@ def load() -> dict:
 
 
 if __name__ == '__main__':
+    sys.path.insert(0, str(REPO))   # the source tree's lg_ros, which the Pareto half runs too
     GOLDEN.write_text(json.dumps({'cpu': cpu(), 'drops': acceptance_drops(),
                                   'pareto': paper_pareto_set()}, indent=1, sort_keys=True)
                       + '\n')
