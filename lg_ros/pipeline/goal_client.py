@@ -65,6 +65,7 @@ class GoalClient:
         self.node = rclpy.create_node('pipeline', namespace=NAMESPACE, context=self.context)
         self.action = ActionClient(self.node, Optimise, 'optimise')
         self.heartbeats = Heartbeats(self.node)
+        self.goal_sent_at: float | None = None   # monotonic time of the goal's first sending
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.executor.spin, daemon=True)
@@ -135,6 +136,8 @@ class GoalClient:
                 if now - last_sent >= resend and self.action.server_is_ready():
                     sent.append(self.action.send_goal_async(goal, feedback_callback=on_feedback))
                     last_sent = now
+                    if self.goal_sent_at is None:
+                        self.goal_sent_at = now
                 accepted = [f.result() for f in sent if f.done() and f.result().accepted]
                 if accepted:
                     handle = accepted[0]

@@ -108,7 +108,8 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
                 supervisor.cut_off = CutOffWatch(
                     sim_names, cut_off_after(options.hang_timeout),
                     status=lambda name: client.reported(name).get('status'),
-                    launched=supervisor.launched, alive=supervisor.alive)
+                    launched=supervisor.launched, alive=supervisor.alive,
+                    goal_sent=lambda: client.goal_sent_at)
             supervisor.start('recorder', [str(executable('recorder_node')), *ros_args(
                 [files['recorder']], {'run_name': run_name, 'bags_dir': str(bags_dir)})],
                 restartable=False)

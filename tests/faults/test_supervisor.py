@@ -115,17 +115,19 @@ def test_a_hung_recorder_ends_the_run_as_a_dead_one(tmp_path) -> None:
     assert str(died.value) == f'recorder hung: no heartbeat for {died.value.hung:.0f} s, killed'
 
 
-def _cut_off_run(tmp_path, status: str, simulator_first: bool = True, backoff: float = 0.1):
+def _cut_off_run(tmp_path, status: str, simulator_first: bool = True, backoff: float = 0.1,
+                 goal_sent=lambda: None):
     """An 'optimiser' and a 'simulator' (alive, silent processes whose heartbeats are the
     times given here), the optimiser's status `status`, the supervisor's cut-off watch
-    after 0.5 s of waiting (lg pipeline's: `cut_off_after(hang_timeout)`)."""
+    after 0.5 s of waiting (lg pipeline's: `cut_off_after(hang_timeout)`), the pipeline's
+    goal sent at `goal_sent()`."""
     lines: list[str] = []
     heard: dict[str, float] = {}
     supervisor = Supervisor({}, tmp_path, RestartPolicy(max_restarts=1, backoff=backoff),
                             log=lines.append, heard=heard.get, hang_timeout=1.0)
     supervisor.cut_off = CutOffWatch(['simulator'], 0.5,
                                      status=lambda name: status, launched=supervisor.launched,
-                                     alive=supervisor.alive)
+                                     alive=supervisor.alive, goal_sent=goal_sent)
     for name in ('simulator', 'optimiser') if simulator_first else ('optimiser', 'simulator'):
         supervisor.start(name, SLEEPS)
         time.sleep(0.05)                      # the second one is the newer process
@@ -196,6 +198,33 @@ def test_a_dead_optimisers_wait_cuts_nobody_off(tmp_path) -> None:
 def test_an_optimiser_that_runs_cuts_nobody_off(tmp_path, simulator_first: bool) -> None:
     supervisor, lines, poll_beating = _cut_off_run(tmp_path, 'running', simulator_first)
     poll_beating(lambda: False, timeout=1.5)
+    assert supervisor.starts('optimiser') == supervisor.starts('simulator') == 1, lines
+    supervisor.stop(['optimiser', 'simulator'], 5.0)
+
+
+def test_an_optimiser_idle_after_the_goal_was_sent_is_cut_off_and_restarted(tmp_path) -> None:
+    """The goal went out but the optimiser's heartbeat still says 'idle': the goal never
+    reached it (a restarted one's lost port, lg_ros.pipeline.cut_off). Killed and restarted
+    after `after` s, by the crash policy; the simulator is left alone."""
+    sent = time.monotonic()
+    supervisor, lines, poll_beating = _cut_off_run(tmp_path, 'idle', goal_sent=lambda: sent)
+    first, simulator = supervisor.process('optimiser'), supervisor.process('simulator')
+    poll_beating(lambda: supervisor.starts('optimiser') == 2)
+    assert supervisor.starts('optimiser') == 2 and time.monotonic() - sent >= 0.5
+    assert first.returncode == -9 and supervisor.process('simulator') is simulator
+    assert re.match(rf'lg pipeline: optimiser \(pid {first.pid}\) cut off: idle for \d s '
+                    r'after the goal was sent, killed; restart 1 of at most 1', lines[0]), lines
+    supervisor.stop(['optimiser', 'simulator'], 5.0)
+
+
+def test_an_idle_optimiser_is_left_alone_until_the_goal_was_sent_and_its_time_passed(
+        tmp_path) -> None:
+    sent: list[float] = []
+    supervisor, lines, poll_beating = _cut_off_run(
+        tmp_path, 'idle', goal_sent=lambda: sent[0] if sent else None)
+    poll_beating(lambda: False, timeout=1.0)       # idle past `after`, no goal sent yet
+    sent.append(time.monotonic())
+    poll_beating(lambda: False, timeout=0.3)       # sent, but not `after` s ago
     assert supervisor.starts('optimiser') == supervisor.starts('simulator') == 1, lines
     supervisor.stop(['optimiser', 'simulator'], 5.0)
 
