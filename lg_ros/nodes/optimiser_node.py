@@ -34,6 +34,7 @@ from lg_ros.nodes.conversions import pareto_msg
 from lg_ros.nodes.diagnostics import ERROR, OK, WARN, Health, NodeDiagnostics, Rate
 from lg_ros.nodes.evaluation import EvaluationCancelled, ServiceEvaluator
 from lg_ros.nodes.evaluation.drops import DropPublisher, drop_deadline
+from lg_ros.nodes.evaluation.waiting import IDLE
 from lg_ros.nodes.heartbeats import Heartbeats
 from lg_ros.nodes.parameters import (Param, check, declare, finite_non_negative,
                                      finite_positive, on_set)
@@ -165,7 +166,7 @@ class OptimiserNode(Node):
                                    callback_group=self.group)
         self._goal = None
         self._last_progress = ScmProgress()
-        self._status = 'idle'             # the latest ScmProgress status, for /diagnostics
+        self._status = IDLE               # the latest ScmProgress status, for /diagnostics
         self._evaluated = Rate()
         self._in_flight = 0               # designs of the batch at the simulators
         self._last_error = ''
@@ -462,7 +463,7 @@ class OptimiserNode(Node):
 
     def _health(self) -> Health:
         status = self._status if self.busy.locked() or self._status in ('done', 'failed') \
-            else 'idle'
+            else IDLE
         level = ERROR if status == 'failed' else WARN if status.startswith('waiting') else OK
         return Health(level=level, message=status + (f'; {self._last_error}'
                                                      if level == ERROR else ''),

@@ -28,7 +28,6 @@ from collections.abc import Callable, Sequence
 CUT_OFF_AFTER = 30.0    # [s] at least; a restarted optimiser found its simulator in 4 s
 CUT_OFF_HANGS = 3.0     # ... and at least this many hang_timeouts
 OPTIMISER = 'optimiser'
-IDLE = 'idle'           # the optimiser's heartbeat status while it has no goal
 
 
 def cut_off_after(hang_timeout: float) -> float:
@@ -48,8 +47,8 @@ class CutOffWatch:
                  status: Callable[[str], str | None], launched: Callable[[str], float],
                  alive: Callable[[str, float], bool],
                  goal_sent: Callable[[], float | None] = lambda: None) -> None:
-        from lg_ros.nodes.evaluation.waiting import WAITING   # the package imports rclpy
-        self.waiting = WAITING
+        from lg_ros.nodes.evaluation.waiting import IDLE, WAITING   # the package imports rclpy
+        self.waiting, self.idle = WAITING, IDLE
         self.simulators, self.after = list(simulators), float(after)
         self._status, self._launched, self._alive = status, launched, alive
         self._goal_sent = goal_sent
@@ -91,7 +90,7 @@ class CutOffWatch:
             self._waiting_since = None
         elif self._waiting_since is None:
             self._waiting_since = now
-        if status != IDLE:
+        if status != self.idle:
             self._idle_since = None
         elif self._idle_since is None:
             self._idle_since = now

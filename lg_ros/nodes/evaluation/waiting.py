@@ -9,6 +9,7 @@ from collections.abc import Callable
 from lg_ros.errors import LgError
 
 WAITING, RUNNING = 'waiting for simulators', 'running'
+IDLE = 'idle'        # the optimiser's status while it has no goal
 
 
 class EvaluationCancelled(LgError):
