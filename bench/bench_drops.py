@@ -156,11 +156,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--designs', type=int, default=512)
     parser.add_argument('--reference', type=int, default=8,
-                        help='designs also run through the Radau reference (>= 8)')
+                        help='designs also run through the Radau reference (the anchor: 8)')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--repeat', type=int, default=5,
                         help='timed runs of the batch; the figures take their median')
     args = parser.parse_args()
+    if not 1 <= args.reference <= args.designs:
+        parser.error(f'--reference must be between 1 and --designs ({args.designs}): the '
+                     f'anchor and the accuracy lines need reference drops')
 
     import numba
     from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, evaluate_designs, \
