@@ -60,36 +60,18 @@ def resume_hint(bags_dir: Path, run_name: str) -> str:
 def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
     """Run the pipeline to its Pareto set; LgError when it cannot finish (a node that keeps
     dying, the recorder lost, a failed optimisation), with the state left resumable."""
-    from lg_ros.nodes.diagnostics import FINAL_REPORT_TIMEOUT, HEARTBEAT_PERIOD
-    from lg_ros.paths import config_path
-    from lg_ros.pipeline.processes import (executable, private_domain_id, release_domain_id,
-                                           ros_args, ros_env)
+    from lg_ros.nodes.diagnostics import FINAL_REPORT_TIMEOUT
+    from lg_ros.pipeline.processes import private_domain_id, release_domain_id, ros_env
 
     log = log or (lambda line: print(line, file=sys.stderr, flush=True))
     started = time.monotonic()
     run_name = options.run_name or runs.default_run_name()
     bags_dir = Path(options.bags_dir)
-    bag_dir = runs.bag_dir(bags_dir, run_name)
-    if bag_dir.exists():
-        raise LgError(f'{bag_dir} exists already; choose another --run-name (with '
-                      f'--resume-from {run_name} to continue its optimisation)')
-    # The optimiser's checkpoint and drop ids live beside the bag, which is never reused.
-    optimiser_state = runs.state_dir(bags_dir, options.resume_from or run_name)
-    if options.resume_from and not optimiser_state.is_dir():
-        raise LgError(f'--resume-from {options.resume_from}: no optimiser state {optimiser_state}')
-    if not options.resume_from and optimiser_state.is_dir() and any(optimiser_state.iterdir()):
-        # A new run would resume from it silently, and its bag lack the earlier evaluations.
-        raise LgError(f'{optimiser_state} holds the optimiser state of an earlier run '
-                      f'{run_name!r}; continue it with --resume-from {run_name} and a new '
-                      f'--run-name, or remove that directory to start afresh')
+    bag_dir, optimiser_state = _run_directories(options, bags_dir, run_name)
     log_dir = runs.log_dir(bags_dir, run_name)
     domain_id = private_domain_id()
-    files = {node: options.params_files.get(node) or config_path(f'{node}.yaml')
-             for node in ('simulator', 'optimiser', 'recorder')}
-    gear = options.gear_config or config_path('gear.yaml')
     n = options.simulators
     sim_names = ['simulator'] if n == 1 else [f'simulator_{i}' for i in range(n)]
-    services = [f'{NAMESPACE}/{name}/evaluate' for name in sim_names]
     supervisor = Supervisor(ros_env(domain_id), log_dir, options.restart, log=log,
                             hang_timeout=options.hang_timeout,
                             startup_timeout=options.startup_timeout,
@@ -110,35 +92,8 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
                     status=lambda name: client.reported(name).get('status'),
                     launched=supervisor.launched, alive=supervisor.alive,
                     goal_sent=lambda: client.goal_sent_at)
-            supervisor.start('recorder', [str(executable('recorder_node')), *ros_args(
-                [files['recorder']], {'run_name': run_name, 'bags_dir': str(bags_dir)})],
-                restartable=False)
-            for i, name in enumerate(sim_names):
-                # A restarted one is told from the dead one, which DDS lists for about
-                # 20 s more, by its endpoint GID: the optimiser re-sends at once.
-                # The gear goes in as gear_file, read by the gear-file loader the optimiser
-                # uses: a file of pairs ([[x, y], ...]) is no ROS params file.
-                supervisor.start(name, [str(executable('simulator_node')), *ros_args(
-                    [files['simulator']],
-                    {'gear_file': str(gear), 'min_subscribers': 1,
-                     'diagnostics_period': HEARTBEAT_PERIOD},
-                    {'__node': name} if name != 'simulator' else {})])
-                if i == 0 and n > 1:
-                    # The first one compiles the model into numba's cache (minutes on a
-                    # fresh install); the others then load it instead of all compiling.
-                    client.wait_for_service(services[0], supervisor.poll,
-                                            options.startup_timeout)
-            supervisor.start('optimiser', [str(executable('optimiser_node')), *ros_args(
-                [files['optimiser']], {
-                    'run_name': run_name, 'bags_dir': str(bags_dir), 'gear_config': str(gear),
-                    'state_dir': str(optimiser_state), 'evaluate_services': services,
-                    'hang_timeout': options.hang_timeout})])
-            for service in services:  # every simulator serves before the first batch
-                client.wait_for_service(service, supervisor.poll, options.startup_timeout)
-            topics = [f'{NAMESPACE}/{t}' for t in RECORDED_TOPICS] + ['/clock']
-            wait_until(lambda: not client.unsubscribed(topics) and client.action_ready(),
-                       supervisor.poll, options.startup_timeout,
-                       'pipeline not ready: waiting for the recorder and the optimiser')
+            _start_nodes(supervisor, client, options, run_name, bags_dir, optimiser_state,
+                         sim_names)
             goal = _optimise(client, supervisor, options)
         except NodeDied as exc:
             codes = _stop(supervisor, sim_names, options.stop_timeout, log,
@@ -172,6 +127,69 @@ def run_pipeline(options: PipelineOptions, log=None) -> PipelineRun:
         log(f'lg pipeline: warning: {what}')
     return PipelineRun(run_name, bag_dir, goal, domain_id, log_dir, codes,
                        time.monotonic() - started, list(supervisor.restarts), gaps)
+
+
+def _run_directories(options: PipelineOptions, bags_dir: Path, run_name: str
+                     ) -> tuple[Path, Path]:
+    """The run's bag directory and the optimiser state it starts from; LgError for a run
+    name that is taken or an optimiser state that is missing or left over."""
+    bag_dir = runs.bag_dir(bags_dir, run_name)
+    if bag_dir.exists():
+        raise LgError(f'{bag_dir} exists already; choose another --run-name (with '
+                      f'--resume-from {run_name} to continue its optimisation)')
+    # The optimiser's checkpoint and drop ids live beside the bag, which is never reused.
+    optimiser_state = runs.state_dir(bags_dir, options.resume_from or run_name)
+    if options.resume_from and not optimiser_state.is_dir():
+        raise LgError(f'--resume-from {options.resume_from}: no optimiser state {optimiser_state}')
+    if not options.resume_from and optimiser_state.is_dir() and any(optimiser_state.iterdir()):
+        # A new run would resume from it silently, and its bag lack the earlier evaluations.
+        raise LgError(f'{optimiser_state} holds the optimiser state of an earlier run '
+                      f'{run_name!r}; continue it with --resume-from {run_name} and a new '
+                      f'--run-name, or remove that directory to start afresh')
+    return bag_dir, optimiser_state
+
+
+def _start_nodes(supervisor: Supervisor, client: GoalClient, options: PipelineOptions,
+                 run_name: str, bags_dir: Path, optimiser_state: Path,
+                 sim_names: list[str]) -> None:
+    """The recorder, the simulators and the optimiser, until every simulator serves and the
+    recorder has subscribed to every recorded topic."""
+    from lg_ros.nodes.diagnostics import HEARTBEAT_PERIOD
+    from lg_ros.paths import config_path
+    from lg_ros.pipeline.processes import executable, ros_args
+
+    files = {node: options.params_files.get(node) or config_path(f'{node}.yaml')
+             for node in ('simulator', 'optimiser', 'recorder')}
+    gear = options.gear_config or config_path('gear.yaml')
+    services = [f'{NAMESPACE}/{name}/evaluate' for name in sim_names]
+    supervisor.start('recorder', [str(executable('recorder_node')), *ros_args(
+        [files['recorder']], {'run_name': run_name, 'bags_dir': str(bags_dir)})],
+        restartable=False)
+    for i, name in enumerate(sim_names):
+        # A restarted one is told from the dead one, which DDS lists for about 20 s more,
+        # by its endpoint GID: the optimiser re-sends at once. The gear goes in as
+        # gear_file, read by the gear-file loader the optimiser uses: a file of pairs
+        # ([[x, y], ...]) is no ROS params file.
+        supervisor.start(name, [str(executable('simulator_node')), *ros_args(
+            [files['simulator']],
+            {'gear_file': str(gear), 'min_subscribers': 1,
+             'diagnostics_period': HEARTBEAT_PERIOD},
+            {'__node': name} if name != 'simulator' else {})])
+        if i == 0 and len(sim_names) > 1:
+            # The first one compiles the model into numba's cache (minutes on a fresh
+            # install); the others then load it instead of all compiling.
+            client.wait_for_service(services[0], supervisor.poll, options.startup_timeout)
+    supervisor.start('optimiser', [str(executable('optimiser_node')), *ros_args(
+        [files['optimiser']], {
+            'run_name': run_name, 'bags_dir': str(bags_dir), 'gear_config': str(gear),
+            'state_dir': str(optimiser_state), 'evaluate_services': services,
+            'hang_timeout': options.hang_timeout})])
+    for service in services:  # every simulator serves before the first batch
+        client.wait_for_service(service, supervisor.poll, options.startup_timeout)
+    topics = [f'{NAMESPACE}/{t}' for t in RECORDED_TOPICS] + ['/clock']
+    wait_until(lambda: not client.unsubscribed(topics) and client.action_ready(),
+               supervisor.poll, options.startup_timeout,
+               'pipeline not ready: waiting for the recorder and the optimiser')
 
 
 def _optimise(client: GoalClient, supervisor: Supervisor, options: PipelineOptions):
