@@ -11,6 +11,12 @@ pytestmark = pytest.mark.heavy
 
 GOLDEN = paper_goldens.load()
 SAME_CPU = GOLDEN['cpu'] == paper_goldens.cpu()
+# On another CPU the modal passes sum in another order (AVX-512 against AVX2 lanes), and the
+# rods' kHz ringing carries those last bits into the flexible model's peak acceleration:
+# 2.4e-9 relative between znver4 and znver3 on corner13++-+ flexible linear, all else under
+# 1e-9. 1e-7 is forty times that, and far below what a change of a law or of the step
+# control moves a drop by.
+OTHER_CPU_RELATIVE = 1e-7
 
 
 def test_the_108_acceptance_drops_are_unchanged() -> None:
@@ -19,9 +25,9 @@ def test_the_108_acceptance_drops_are_unchanged() -> None:
     for case, values in GOLDEN['drops'].items():
         if SAME_CPU:
             assert now[case] == values, case
-        else:   # another CPU's FMA and vector width move the last bits only
+        else:
             assert [float.fromhex(v) for v in now[case]] == pytest.approx(
-                [float.fromhex(v) for v in values], rel=1e-9, nan_ok=True), case
+                [float.fromhex(v) for v in values], rel=OTHER_CPU_RELATIVE, nan_ok=True), case
 
 
 @pytest.mark.skipif(not SAME_CPU, reason='the golden Pareto set is that of another CPU: a '

@@ -4,7 +4,7 @@
 A change that must not move the paper gear (MODEL.md §12: its defaults give back §3
 exactly) is checked against tests/model/data/paper_gear_golden.json. The drops are compiled
 for the host CPU (FMA where it has it), so the bits are those of one CPU: the file records
-its name and features, and a CPU that differs compares the drops to 1e-9 and leaves the
+its name and features, and a CPU that differs compares the drops to 1e-7 and leaves the
 Pareto set (a cell on an edge may go the other way) unchecked. A change that is meant to
 move the answers rewrites the file:
 
