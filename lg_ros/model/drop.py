@@ -15,6 +15,7 @@ import numpy as np
 
 from lg_ros.errors import DesignError
 from lg_ros.model import integrator as core
+from lg_ros.model import sampling
 from lg_ros.model.design import check_design, validate_designs
 from lg_ros.model.gear_keys import PAPER_TIRE_LAWS, TIRE_LAWS
 from lg_ros.model.params import GearParams
@@ -199,35 +200,36 @@ def simulate_drop(params: GearParams, design: Sequence[float] | None = None,
     prob = compiled_gear(p, model, step_ladder() if step is None else np.array([float(step)]))
     n = prob.structure.n
     rows = int(round(p.Tf / coarse)) // every + 1
-    rec = np.full((rows, core.N_REC_FIXED + 3 * n), np.nan)
+    rec = np.full((rows, sampling.N_REC_FIXED + 3 * n), np.nan)
     metrics = np.empty(core.N_METRICS)
     status = core.drop_one(prob.gear, initial_displacement(p, model), pack_parameters(p),
                            _TIRE_CODES[tire], p.Tf, coarse, TOL_DISPLACEMENT, TOL_VELOCITY,
                            False, every, rec, metrics)
     ok = status == core.OK
-    u = rec[:, core.N_REC_FIXED:core.N_REC_FIXED + n]
-    v = rec[:, core.N_REC_FIXED + n:core.N_REC_FIXED + 2 * n]
-    a = rec[:, core.N_REC_FIXED + 2 * n:]
+    u = rec[:, sampling.N_REC_FIXED:sampling.N_REC_FIXED + n]
+    v = rec[:, sampling.N_REC_FIXED + n:sampling.N_REC_FIXED + 2 * n]
+    a = rec[:, sampling.N_REC_FIXED + 2 * n:]
     nodal_u = u if n == 8 else u[:, [0, 0, 0, 0, 1, 1, 1, 1]]
     nodal_v = v if n == 8 else v[:, [0, 0, 0, 0, 1, 1, 1, 1]]
-    nodal_stress, avg1, avg2 = rod_stresses(p, model, u, a, rec[:, core.R_FS])
+    nodal_stress, avg1, avg2 = rod_stresses(p, model, u, a, rec[:, sampling.R_FS])
     objectives = _objectives(metrics) if ok else np.full(4, np.nan)
     metric_values = {name: float(metrics[i]) if ok else math.nan
                      for name, i in _METRIC_INDEX.items()}
     return DropResult(
         t=np.arange(rows) * dt_out,
         fuselage_displacement=u[:, 0], fuselage_velocity=v[:, 0], fuselage_acceleration=a[:, 0],
-        stroke=rec[:, core.R_S], stroke_rate=rec[:, core.R_SD], strut_force=rec[:, core.R_FS],
-        air_force=rec[:, core.R_FA], oil_force=rec[:, core.R_FL],
-        friction_force=rec[:, core.R_FF], tire_deflection=rec[:, core.R_D],
-        tire_deflection_rate=rec[:, core.R_DD], tire_force=rec[:, core.R_FT],
-        tire_mode=np.nan_to_num(rec[:, core.R_MODE]).astype(np.int8),
-        tire_law=np.nan_to_num(rec[:, core.R_LAW]).astype(np.int8),
+        stroke=rec[:, sampling.R_S], stroke_rate=rec[:, sampling.R_SD],
+        strut_force=rec[:, sampling.R_FS],
+        air_force=rec[:, sampling.R_FA], oil_force=rec[:, sampling.R_FL],
+        friction_force=rec[:, sampling.R_FF], tire_deflection=rec[:, sampling.R_D],
+        tire_deflection_rate=rec[:, sampling.R_DD], tire_force=rec[:, sampling.R_FT],
+        tire_mode=np.nan_to_num(rec[:, sampling.R_MODE]).astype(np.int8),
+        tire_law=np.nan_to_num(rec[:, sampling.R_LAW]).astype(np.int8),
         nodal_displacement=nodal_u, nodal_velocity=nodal_v, nodal_stress=nodal_stress,
         avg_stress_rod1=avg1, avg_stress_rod2=avg2,
-        air_pressure=rec[:, core.R_FA] / p.A,
-        oil_pressure=rec[:, core.R_FA] / p.A + rec[:, core.R_FL] / p.hydraulic_area,
-        hub_acceleration=a[:, -1], lift=_lift(p, model, rec[:, core.R_LIFT]),
+        air_pressure=rec[:, sampling.R_FA] / p.A,
+        oil_pressure=rec[:, sampling.R_FA] / p.A + rec[:, sampling.R_FL] / p.hydraulic_area,
+        hub_acceleration=a[:, -1], lift=_lift(p, model, rec[:, sampling.R_LIFT]),
         objectives=objectives,
         metrics=metric_values, ok=bool(ok), bottomed=status == core.BOTTOMED,
         error=_error_text(status, metrics), design=design_arr, model=model, tire_model=tire,

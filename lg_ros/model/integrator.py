@@ -16,8 +16,9 @@ Non-smooth points are located inside the step and the step is split there
 switch, and peaks include the forces just before and just after it.
 
 Outputs (the fuselage displacement every dt_out for t_b, and the recorded time series of
-simulate_drop) are cubic Hermite interpolants of the steps, so steps need not land on the
-output grid. F1, the efficiency and the peaks come from the steps themselves (MODEL.md §6).
+simulate_drop) are cubic Hermite interpolants of the steps (lg_ros.model.sampling), so
+steps need not land on the output grid. F1, the efficiency and the peaks come from the
+steps themselves (lg_ros.model.step_metrics, MODEL.md §6).
 
 t_b is the one objective that a drift of u0 far below the step tolerance can move by half a
 swing: where a late swing peaks right at the band edge (MODEL.md §6). After the drop, the
@@ -35,19 +36,24 @@ import numpy as np
 from numba import njit, prange
 
 from lg_ros.model.bathe import (MODE_DAMPING, MODE_DEFLECTION, MODE_FUSELAGE, MODE_GRAVITY,
-                                MODE_HUB, MODE_STIFFNESS, MODE_STRESS_A, MODE_STRESS_U,
-                                MODE_STROKE, N_STAGE_EXTRA, N_STATE_ROWS, X_Q, X_Q1, X_QD,
-                                X_QD1, X_QDD, X_QDD1, advance, stage_coefficients)
+                                MODE_STIFFNESS, MODE_STRESS_A, MODE_STRESS_U, MODE_STROKE,
+                                N_STAGE_EXTRA, N_STATE_ROWS, X_Q, X_Q1, X_QD, X_QD1, X_QDD,
+                                X_QDD1, advance, stage_coefficients)
 from lg_ros.model.events import (EV_LIFT, EV_NONE, HS_CONTACT, HS_C_HERTZ, HS_LAW, HS_LIFT,
                                  HS_STRUT, N_HS, TIRE_HERTZ, TIRE_HYBRID, TIRE_LINEAR,
                                  TIRE_TABLE, advance_in_regime_inline,
                                  apply_switch, detect_event, detect_event_inline,
                                  initial_state, lift_coefficients, locate_switch, strut_regime,
                                  track_crush, track_episode)
-from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LAW_NONE, LIFT_ELASTIC, LIFT_FREE,
+from lg_ros.model.laws import (I_BAND, I_PRELOAD, I_SINK, LIFT_ELASTIC, LIFT_FREE,
                                STRUT_BOTTOM_STOP, general_tuple, parameter_tuple, strut_law,
-                               strut_parts, tire_law)
+                               tire_law)
+from lg_ros.model.sampling import H_ERROR, H_U0, record_row, record_samples, sample_fuselage
 from lg_ros.model.settling import settling_margin, settling_shift, settling_time
+from lg_ros.model.step_metrics import (A_F1, A_FS_AT_MAX, A_MAX_STROKE, A_PEAK_ACC,
+                                       A_PEAK_FS, A_PEAK_FT, A_PEAK_HUB, A_PEAK_SIG1,
+                                       A_WORK_AT_MAX, N_ACC, accept_step, hub_acceleration,
+                                       hub_step_peak, stress1, visit)
 
 __all__ = ['TIRE_LINEAR', 'TIRE_HERTZ', 'TIRE_HYBRID', 'TIRE_TABLE']
 
@@ -63,14 +69,6 @@ M_DRIFT, M_SETTLING_MARGIN, M_REFINED = 17, 18, 19
 M_PEAK_HUB_ACC, M_LIFT_ZERO, M_LIFT_RETURN, M_LIFT_ZERO_2 = 20, 21, 22, 23
 M_SETTLING_SHIFT = 24      # settling.settling_shift: how far the error of u0 may move t_b
 N_METRICS = 25
-
-# rows of a pass's fuselage history (2, samples): u0 every dt_out, and the local errors on
-# u0 of the steps that led up to each sample (settling.settling_shift)
-H_U0, H_ERROR = 0, 1
-
-# recorded columns (then u, v, a with n columns each)
-R_T, R_FS, R_FA, R_FL, R_FF, R_FT, R_S, R_SD, R_D, R_DD, R_MODE, R_LAW, R_LIFT = range(13)
-N_REC_FIXED = 13
 
 MAX_SPLITS = 8             # switches in a row at one instant; beyond, one applies at a step end
 SHORTEST_SUBSTEP = 1e-4    # of the finest step: a switch closer than this to a step start is
@@ -100,12 +98,6 @@ MAX_REFINEMENTS = 2
 # last row for a step of any other size, the step sizes (R,), and the law tables
 # (laws.TABLE_*: the metering pin's and the tire's points).
 G_MODAL, G_SHAPES, G_TO_MODAL, G_STRESS_MISC, G_COEFS, G_LADDER_H, G_TABLES = range(7)
-
-# accumulator slots (objectives on the integrator's own step ends)
-_A_F1, _A_WORK, _A_FS_RUNNING, _A_MAX_STROKE, _A_WORK_AT_MAX, _A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
-_A_PEAK_FT, _A_PEAK_FS, _A_PEAK_ACC, _A_PEAK_SIG1, _A_PEAK_HUB = 6, 7, 8, 9, 10
-_N_ACC = 11
-
 
 @njit(cache=True, error_model='numpy')
 def ladder_coefficients(modal, steps):
@@ -183,156 +175,6 @@ def _next_rung(rung, ratio, rungs, rung_growth):
     return min(max(rung + change, 0), rungs - 1)
 
 
-@njit(cache=True, error_model='numpy')
-def _stress1(stress_misc, stress_modal, fs, ft):
-    """The rod-1 mean stress from its modal part (_observe) and the forces."""
-    return stress_misc[2] + stress_misc[0] * fs + stress_misc[1] * ft + stress_modal
-
-
-@njit(cache=True, error_model='numpy')
-def _hub_acceleration(modal, x, row):
-    """The hub's (tire node's) acceleration of the modal accelerations x[row]."""
-    total = 0.0
-    for i in range(x.shape[1]):
-        total += modal[MODE_HUB, i] * x[row, i]
-    return total
-
-
-@njit(cache=True, error_model='numpy')
-def _hub_step_peak(modal, x, h):
-    """The hub's largest |acceleration| over the step x[X_Q] -> x[X_Q1] of length h: the
-    acceleration that the cubic Hermite interpolant of its velocity implies is a quadratic
-    in the step fraction, with the right ends and mean; its extremum inside the step counts
-    (the hub's acceleration peaks between step ends, where the step error, controlled on s,
-    d and u0, does not see it). A general gear's drops take it, where the hub's peak is a
-    measured quantity (MODEL.md §12); a paper gear's take the step ends' values: its four
-    dot products per step cost the paper's SCM about 7 %."""
-    v0 = a0 = v1 = a1 = 0.0
-    for i in range(x.shape[1]):
-        row = modal[MODE_HUB, i]
-        v0 += row * x[X_QD, i]
-        a0 += row * x[X_QDD, i]
-        v1 += row * x[X_QD1, i]
-        a1 += row * x[X_QDD1, i]
-    mean = (v1 - v0) / h
-    slope = 6.0 * mean - 4.0 * a0 - 2.0 * a1       # a(th) = a0 + slope th + curve th^2
-    curve = 3.0 * a0 + 3.0 * a1 - 6.0 * mean
-    peak = abs(a1)
-    if curve != 0.0:
-        th = -slope / (2.0 * curve)
-        if 0.0 < th < 1.0:
-            peak = max(peak, abs(a0 + slope * th + curve * th * th))
-    return peak
-
-
-@njit(cache=True, error_model='numpy')
-def _visit(acc, s, fs, ft, a0, sig1, hub):
-    """Peaks and the efficiency bookkeeping at one point of the drop."""
-    if fs > acc[_A_FS_RUNNING]:
-        acc[_A_FS_RUNNING] = fs
-    if s > acc[_A_MAX_STROKE]:
-        acc[_A_MAX_STROKE] = s
-        acc[_A_WORK_AT_MAX] = acc[_A_WORK]
-        acc[_A_FS_AT_MAX] = acc[_A_FS_RUNNING]
-    acc[_A_PEAK_FT] = max(acc[_A_PEAK_FT], ft)
-    acc[_A_PEAK_FS] = max(acc[_A_PEAK_FS], fs)
-    acc[_A_PEAK_ACC] = max(acc[_A_PEAK_ACC], abs(a0))
-    acc[_A_PEAK_SIG1] = max(acc[_A_PEAK_SIG1], abs(sig1))
-    acc[_A_PEAK_HUB] = max(acc[_A_PEAK_HUB], abs(hub))
-
-
-@njit(cache=True, error_model='numpy')
-def _accept(acc, h, a0_old, a0_new, s_old, s_new, fs_old, fs_new, ft_new, sig1, hub):
-    """An accepted step of length h: trapezoids of a^2 dt and of Fs ds (both clipped at 0)
-    over it, then _visit of its end."""
-    acc[_A_F1] += 0.5 * h * (a0_old * a0_old + a0_new * a0_new)
-    acc[_A_WORK] += 0.5 * (max(fs_old, 0.0) + max(fs_new, 0.0)) * (max(s_new, 0.0)
-                                                                   - max(s_old, 0.0))
-    _visit(acc, s_new, fs_new, ft_new, a0_new, sig1, hub)
-
-
-@njit(cache=True, error_model='numpy')
-def _hermite(x0, xd0, x1, xd1, h, th):
-    """Cubic Hermite interpolant of x over a step of length h at fraction th."""
-    t2 = th * th
-    t3 = t2 * th
-    return ((2 * t3 - 3 * t2 + 1) * x0 + (t3 - 2 * t2 + th) * h * xd0 + (-2 * t3 + 3 * t2) * x1
-            + (t3 - t2) * h * xd1)
-
-
-@njit(cache=True, error_model='numpy')
-def _record(rec, row, t, th, h, x, start, end, hs, modal, shapes, p, work, general):
-    """One output row at fraction th of the modal step x[start:start + 3] -> x[end:end + 3]
-    (displacement, rate, acceleration rows): the state by cubic Hermite interpolation (the
-    acceleration linearly), back in nodal coordinates, and the forces from the laws of the
-    step's regime at that state."""
-    n = x.shape[1]
-    for i in range(n):
-        work[3 * n + i] = _hermite(x[start, i], x[start + 1, i], x[end, i], x[end + 1, i], h, th)
-        work[4 * n + i] = _hermite(x[start + 1, i], x[start + 2, i], x[end + 1, i],
-                                   x[end + 2, i], h, th)
-        work[5 * n + i] = x[start + 2, i] + th * (x[end + 2, i] - x[start + 2, i])
-    s = sd = d = dd = 0.0
-    for i in range(n):
-        s += modal[MODE_STROKE, i] * work[3 * n + i]
-        d += modal[MODE_DEFLECTION, i] * work[3 * n + i]
-        sd += modal[MODE_STROKE, i] * work[4 * n + i]
-        dd += modal[MODE_DEFLECTION, i] * work[4 * n + i]
-    for block in range(3):
-        for i in range(n):
-            nodal = 0.0
-            for j in range(n):
-                nodal += shapes[i, j] * work[(3 + block) * n + j]
-            work[block * n + i] = nodal
-    rs = int(hs[HS_STRUT])
-    contact = hs[HS_CONTACT] > 0.0
-    law = int(hs[HS_LAW])
-    fa, fl, ff = strut_parts(s, sd, rs, p, general)
-    rec[row, R_T] = t
-    rec[row, R_FS] = strut_law(s, sd, rs, p, general)[0]
-    rec[row, R_FA] = fa
-    rec[row, R_FL] = fl
-    rec[row, R_FF] = ff
-    rec[row, R_FT] = tire_law(d, dd, contact, law, hs[HS_C_HERTZ], p, general)[0]
-    rec[row, R_LIFT] = 0.0         # a constant lift: simulate_drop knows it
-    if general is not None:
-        lifted, lift0, lift_k = lift_coefficients(hs, general[0])
-        if lifted:
-            rec[row, R_LIFT] = lift0 + lift_k * work[0]
-    rec[row, R_S] = s
-    rec[row, R_SD] = sd
-    rec[row, R_D] = d
-    rec[row, R_DD] = dd
-    rec[row, R_MODE] = law if contact else LAW_NONE
-    rec[row, R_LAW] = law
-    for i in range(3 * n):
-        rec[row, N_REC_FIXED + i] = work[i]
-
-
-@njit(cache=True, error_model='numpy')
-def _sample_fuselage(k_next, n_out, dt_out, t, h, fuselage, u0_hist):
-    """The fuselage displacement at the output times k * dt_out inside the accepted step
-    (t, t + h], fuselage = (u0, v0, u0, v0) at its start and end; returns the next k."""
-    u0, v0, u0_end, v0_end = fuselage
-    end = t + h + 1e-9 * dt_out
-    while k_next <= n_out and k_next * dt_out <= end:
-        th = min(max((k_next * dt_out - t) / h, 0.0), 1.0)
-        u0_hist[H_U0, k_next] = _hermite(u0, v0, u0_end, v0_end, h, th)
-        k_next += 1
-    return k_next
-
-
-@njit(cache=True, error_model='numpy')
-def _record_samples(k_first, k_next, rec_every, dt_out, t, h, rec, x, hs, modal, shapes, p,
-                    work, general):
-    """The recorded rows among the output samples k_first <= k < k_next of the step."""
-    for k in range(k_first, k_next):
-        if k % rec_every == 0:
-            th = min(max((k * dt_out - t) / h, 0.0), 1.0)
-            _record(rec, k // rec_every, k * dt_out, th, h, x, X_Q, X_Q1, hs, modal, shapes,
-                    p, work, general)
-
-
 @njit(cache=True, error_model='numpy', fastmath={'reassoc', 'contract'})
 def _observe(modal, x, row):
     """(s, sd, d, dd, u0, v0, a0, the modal part of the rod-1 stress) of the modal state in
@@ -380,15 +222,15 @@ def _finish_metrics(metrics, acc, counts, drift):
     (metrics[M_LAW_SWITCHES], metrics[M_EVENTS], metrics[M_NEWTON_MAX], metrics[M_NEWTON_TOTAL],
      metrics[M_STEPS], metrics[M_REJECTED], metrics[M_TRIALS]) = counts
     metrics[M_DRIFT] = drift
-    metrics[M_PEAK_TIRE] = acc[_A_PEAK_FT]
-    metrics[M_PEAK_STRUT] = acc[_A_PEAK_FS]
-    metrics[M_MAX_STROKE] = acc[_A_MAX_STROKE]
-    metrics[M_PEAK_ACC] = acc[_A_PEAK_ACC]
-    metrics[M_PEAK_HUB_ACC] = acc[_A_PEAK_HUB]
-    metrics[M_F1] = acc[_A_F1]
-    metrics[M_F3] = acc[_A_PEAK_SIG1]
-    denominator = acc[_A_FS_AT_MAX] * max(acc[_A_MAX_STROKE], 0.0)
-    metrics[M_EFFICIENCY] = acc[_A_WORK_AT_MAX] / denominator if denominator > 0.0 else 0.0
+    metrics[M_PEAK_TIRE] = acc[A_PEAK_FT]
+    metrics[M_PEAK_STRUT] = acc[A_PEAK_FS]
+    metrics[M_MAX_STROKE] = acc[A_MAX_STROKE]
+    metrics[M_PEAK_ACC] = acc[A_PEAK_ACC]
+    metrics[M_PEAK_HUB_ACC] = acc[A_PEAK_HUB]
+    metrics[M_F1] = acc[A_F1]
+    metrics[M_F3] = acc[A_PEAK_SIG1]
+    denominator = acc[A_FS_AT_MAX] * max(acc[A_MAX_STROKE], 0.0)
+    metrics[M_EFFICIENCY] = acc[A_WORK_AT_MAX] / denominator if denominator > 0.0 else 0.0
 
 
 @njit(cache=True, error_model='numpy')
@@ -400,8 +242,9 @@ def drop_one(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel, st
     parameters (laws.N_PARAMS,). Steps come from the gear's ladder under the error
     tolerances tol_disp (m) and tol_vel (m/s); a ladder of one rung steps uniformly. The
     fuselage displacement is sampled every dt_out for t_b; rec_every > 0 also records every
-    rec_every-th sample into rec (N_REC_FIXED + 3n columns, nodal). A drop whose t_b is
-    undecided at its tolerances is integrated again under tighter ones (refine_settling).
+    rec_every-th sample into rec (sampling.N_REC_FIXED + 3n columns, nodal). A drop whose
+    t_b is undecided at its tolerances is integrated again under tighter ones
+    (refine_settling).
     """
     u0_hist = np.empty((2, int(round(tf / dt_out)) + 1))
     status = integrate_pass(gear, u_init, params, tire_model, tf, dt_out, tol_disp, tol_vel,
@@ -481,9 +324,9 @@ Motion = namedtuple('Motion', ['t', 's', 'sd', 'd', 'dd', 'u0', 'v0', 'a0', 'fs'
 
 @njit(cache=True, error_model='numpy', inline='always')
 def _drop_arrays(n):
-    """A drop's own arrays for n modes: the modal state (N_STATE_ROWS, n), _record's work
-    (6 n), the regimes (events.N_HS) and the accumulators (_N_ACC)."""
-    return np.empty((N_STATE_ROWS, n)), np.empty(6 * n), np.empty(N_HS), np.empty(_N_ACC)
+    """A drop's own arrays for n modes: the modal state (N_STATE_ROWS, n), record_row's work
+    (6 n), the regimes (events.N_HS) and the accumulators (N_ACC)."""
+    return np.empty((N_STATE_ROWS, n)), np.empty(6 * n), np.empty(N_HS), np.empty(N_ACC)
 
 
 @njit(cache=True, error_model='numpy', inline='always')
@@ -519,7 +362,7 @@ def _start(x, hs, acc, gear, u_init, p, tire_model, general, u0_hist, rec_every,
     u0_hist[H_U0, 0] = m.u0
     u0_hist[H_ERROR] = 0.0
     if rec_every > 0:
-        _record(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, gear[G_SHAPES], p, work, general)
+        record_row(rec, 0, 0.0, 0.0, 1.0, x, X_Q, X_Q, hs, modal, gear[G_SHAPES], p, work, general)
     return m
 
 
@@ -527,13 +370,13 @@ def _start(x, hs, acc, gear, u_init, p, tire_model, general, u0_hist, rec_every,
 def _start_accumulators(acc, x, m, modal, stress_misc):
     """acc at the drop's start, with its first point; returns m with u0'' of x."""
     obs = _observe(modal, x, X_Q)
-    for i in range(_N_ACC):
+    for i in range(N_ACC):
         acc[i] = 0.0
-    acc[_A_MAX_STROKE] = -np.inf
-    acc[_A_PEAK_FT] = -np.inf
-    acc[_A_PEAK_FS] = -np.inf
-    _visit(acc, m.s, m.fs, m.ft, obs[6], _stress1(stress_misc, obs[7], m.fs, m.ft),
-           _hub_acceleration(modal, x, X_QDD))
+    acc[A_MAX_STROKE] = -np.inf
+    acc[A_PEAK_FT] = -np.inf
+    acc[A_PEAK_FS] = -np.inf
+    visit(acc, m.s, m.fs, m.ft, obs[6], stress1(stress_misc, obs[7], m.fs, m.ft),
+          hub_acceleration(modal, x, X_QDD))
     return Motion(m.t, m.s, m.sd, m.d, m.dd, m.u0, m.v0, obs[6], m.fs, m.ft, m.fs_rate,
                   m.ft_rate)
 
@@ -588,8 +431,8 @@ def _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p, s
     then the end becomes the start; returns the Motion there. Objectives use the step's end
     only: the trapezoidal mid stage rings on the stiff relaxation modes that the BDF stage
     removes."""
-    _accept(acc, h, m.a0, end[6], m.s, end[0], m.fs, fs_end, ft_end,
-            _stress1(stress_misc, end[7], fs_end, ft_end), hub)
+    accept_step(acc, h, m.a0, end[6], m.s, end[0], m.fs, fs_end, ft_end,
+                stress1(stress_misc, end[7], fs_end, ft_end), hub)
     fs_rate = (fs_end - m.fs) / h
     ft_rate = (ft_end - m.ft) / h
     for i in range(x.shape[1]):
@@ -609,13 +452,13 @@ def _take(x, acc, m, h, end, fs_end, ft_end, hs, k_next, u0_hist, error, rec_eve
     _advance_motion. Returns (the Motion at its end, the next output sample)."""
     k_first = k_next
     u0_hist[H_ERROR, min(k_next, u0_hist.shape[1] - 1)] += error
-    k_next = _sample_fuselage(k_next, u0_hist.shape[1] - 1, dt_out, m.t, h,
-                              (m.u0, m.v0, end[4], end[5]), u0_hist)
+    k_next = sample_fuselage(k_next, u0_hist.shape[1] - 1, dt_out, m.t, h,
+                             (m.u0, m.v0, end[4], end[5]), u0_hist)
     if rec_every > 0:
-        _record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal, shapes,
-                        p, work, general)
-    hub = _hub_step_peak(modal, x, h) if general is not None \
-        else _hub_acceleration(modal, x, X_QDD1)
+        record_samples(k_first, k_next, rec_every, dt_out, m.t, h, rec, x, hs, modal, shapes,
+                       p, work, general)
+    hub = hub_step_peak(modal, x, h) if general is not None \
+        else hub_acceleration(modal, x, X_QDD1)
     m = _advance_motion(x, acc, m, h, end, fs_end, ft_end, hub, hs, tire_model, p,
                         stress_misc)
     if general is not None:
@@ -641,8 +484,8 @@ def _switch(x, acc, hs, m, event, target, col, tire_model, p, modal, stress_misc
         x[X_QDD, i] -= (modal[MODE_STROKE, i] * (fs - m.fs)
                         + modal[MODE_DEFLECTION, i] * (ft - m.ft))
     obs = _observe(modal, x, X_Q)
-    _visit(acc, m.s, fs, ft, obs[6], _stress1(stress_misc, obs[7], fs, ft),
-           _hub_acceleration(modal, x, X_QDD))
+    visit(acc, m.s, fs, ft, obs[6], stress1(stress_misc, obs[7], fs, ft),
+          hub_acceleration(modal, x, X_QDD))
     return switched, Motion(m.t, m.s, m.sd, m.d, m.dd, m.u0, m.v0, obs[6], fs, ft, 0.0, 0.0)
 
 
