@@ -80,7 +80,8 @@ class CutOffWatch:
         return None
 
     def _track(self, now: float) -> None:
-        """When the optimiser's current process began to say it waits (None: it does not)."""
+        """Since when the optimiser's current process has said it waits, and since when it has
+        said it is idle (each None while it does not)."""
         launched = self._launched(OPTIMISER)
         if launched != self._process:
             self._process, self._waiting_since, self._idle_since = launched, None, None
