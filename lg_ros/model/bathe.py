@@ -44,6 +44,17 @@ N_STATE_ROWS = 9
 # the law parameters as a tuple (laws.parameter_tuple), which is passed by value.
 
 
+@njit(cache=True, error_model='numpy', inline='always')
+def modal_row_dot(modal, mode_row, x, row):
+    """One physical coordinate of the modal vector x[row]: modal[mode_row] . x[row] (the
+    stroke, the tire deflection, the fuselage or the hub, by the modal array's row). Inlined:
+    the hub's acceleration takes it on every step, and as a call it cost 5 % of a drop."""
+    total = 0.0
+    for i in range(x.shape[1]):
+        total += modal[mode_row, i] * x[row, i]
+    return total
+
+
 @njit(cache=True, error_model='numpy')
 def stage_coefficients(modal, h, out):
     """Fill out (2, n + N_STAGE_EXTRA) with the stage operators of a step h.

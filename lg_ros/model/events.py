@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from lg_ros.model.bathe import (MODE_DEFLECTION, MODE_FUSELAGE, MODE_STROKE, X_Q, X_Q1, X_QD,
-                                X_QD1, advance, stage_coefficients)
+                                X_QD1, advance, modal_row_dot, stage_coefficients)
 from lg_ros.model.laws import (I_CRUSH_FORCE, I_CRUSH_STIFFNESS, I_CSTOP, I_HONEYCOMB, I_HYST,
                                I_KSTOP, I_LN, I_SMAX, I_VIMP_MIN, LAW_HERTZ, LAW_LINEAR,
                                LAW_TABLE, LIFT_CONSTANT, LIFT_CRUSHING, LIFT_ELASTIC, LIFT_FREE,
@@ -56,10 +56,7 @@ def z_of(modal, x, row, col):
     displacement (COL_FUSELAGE) of the modal vector x[row]."""
     coupling_row = MODE_STROKE if col == COL_STROKE else (
         MODE_DEFLECTION if col == COL_DEFLECTION else MODE_FUSELAGE)
-    acc = 0.0
-    for i in range(x.shape[1]):
-        acc += modal[coupling_row, i] * x[row, i]
-    return acc
+    return modal_row_dot(modal, coupling_row, x, row)
 
 
 @njit(cache=True, error_model='numpy')

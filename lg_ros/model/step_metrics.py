@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from lg_ros.model.bathe import MODE_HUB, X_QD, X_QD1, X_QDD, X_QDD1
+from lg_ros.model.bathe import MODE_HUB, X_QD, X_QD1, X_QDD, X_QDD1, modal_row_dot
 
 # accumulator slots (objectives on the integrator's own step ends)
 A_F1, A_WORK, A_FS_RUNNING, A_MAX_STROKE, A_WORK_AT_MAX, A_FS_AT_MAX = 0, 1, 2, 3, 4, 5
@@ -24,10 +24,7 @@ def stress1(stress_misc, stress_modal, fs, ft):
 @njit(cache=True, error_model='numpy')
 def hub_acceleration(modal, x, row):
     """The hub's (tire node's) acceleration of the modal accelerations x[row]."""
-    total = 0.0
-    for i in range(x.shape[1]):
-        total += modal[MODE_HUB, i] * x[row, i]
-    return total
+    return modal_row_dot(modal, MODE_HUB, x, row)
 
 
 @njit(cache=True, error_model='numpy')
