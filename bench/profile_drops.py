@@ -6,7 +6,7 @@ batch runs in a child process that compiles the model afresh (a private NUMBA_CA
 so that every compiled function still has its LLVM module to name it), writes perf's JIT
 map /tmp/perf-<pid>.map with each function's address, and then runs the batch --rounds
 times while perf samples it. Functions that numba or LLVM inlined count in their caller's
-share. Needs perf (Debian: linux-perf) and about two minutes of compile.
+share. Needs perf (Debian: linux-perf); the compile takes about a minute.
 
     .venv/bin/python bench/profile_drops.py [--designs 512] [--rounds 15] [--model flexible]
                                             [--tire hybrid] [--top 20]
@@ -138,7 +138,7 @@ def main() -> int:
         proc = subprocess.Popen(command, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                 text=True)
         try:
-            print('compiling the model afresh (about two minutes) ...', flush=True)
+            print('compiling the model afresh (about a minute) ...', flush=True)
             if proc.stdout.readline().strip() != READY:
                 print('profile_drops: the batch process failed', file=sys.stderr)
                 return 1
