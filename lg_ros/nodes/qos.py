@@ -39,7 +39,9 @@ def progress_qos(depth: int = 1000) -> QoSProfile:
 
 
 def diagnostics_qos(depth: int = 100) -> QoSProfile:
-    """/diagnostics: like SCM progress, transient-local, so a late recorder gets the start."""
+    """/diagnostics: like SCM progress, transient-local, so a late subscriber that asks for
+    it (ros2 bag record) gets the recent reports. lg_ros's recorder takes /diagnostics
+    volatile instead, to match the volatile reports of other ROS nodes too."""
     return _reliable(depth, DurabilityPolicy.TRANSIENT_LOCAL)
 
 
@@ -49,16 +51,19 @@ def clock_qos() -> QoSProfile:
     return _reliable(1000, DurabilityPolicy.VOLATILE)
 
 
-def recording_qos(offered: list[QoSProfile]) -> QoSProfile:
+def recording_qos(offered: list[QoSProfile], volatile: bool = False) -> QoSProfile:
     """A subscription that matches every offered profile and keeps every sample.
 
     Reliability and durability are the strongest that all publishers offer (a stronger
     request would not match). History is KEEP_ALL whatever the publishers keep: a full
-    reader cache then withholds acknowledgements instead of dropping samples.
+    reader cache then withholds acknowledgements instead of dropping samples. `volatile`:
+    volatile whatever they offer, for a topic that later publishers may offer volatile
+    (a transient-local subscription would never match them) and whose past samples are
+    not worth that.
     """
     reliable = bool(offered) and all(
         q.reliability == ReliabilityPolicy.RELIABLE for q in offered)
-    latched = bool(offered) and all(
+    latched = bool(offered) and not volatile and all(
         q.durability == DurabilityPolicy.TRANSIENT_LOCAL for q in offered)
     return QoSProfile(
         history=HistoryPolicy.KEEP_ALL,

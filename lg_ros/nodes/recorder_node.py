@@ -4,9 +4,11 @@ Topics are discovered while the run goes on and subscribed to raw, with a QoS th
 matches what their publishers offer; the offered profiles go into each MCAP channel.
 The log time of a message is its header stamp (simulated time, read straight from the
 CDR bytes; for an array of stamped messages such as a MarkerArray, its first element's),
-or for messages without one the node's receive time (sim time when `use_sim_time` is set). SIGINT/SIGTERM drain what is still in flight, then close the
-bag with its index and summary; a periodic flush bounds what a SIGKILL can cost. Its
-health (messages/s, messages not yet flushed, last error) goes to /diagnostics.
+or for messages without one the node's receive time (sim time when `use_sim_time` is set).
+SIGINT/SIGTERM drain what is still in flight (the periodic topics, /clock and /diagnostics,
+are recorded meanwhile but do not keep it going), then close the bag with its index and
+summary; a periodic flush bounds what a SIGKILL can cost. Its health (messages/s, messages
+not yet flushed, last error) goes to /diagnostics.
 """
 from __future__ import annotations
 
@@ -109,6 +111,9 @@ PARAMS = [
     Param('flush_interval', 1.0, '[s] chunk flush period: SIGKILL loses at most this; 0 = off'),
     Param('drain_idle', 0.5, '[s] on stop: drain until quiet this long'),
     Param('drain_timeout', 30.0, '[s] on stop: drain at most this long'),
+    Param('periodic_topics', ['/clock', '/diagnostics'],
+          'globs of topics that tick for as long as a node runs: subscribed volatile, and '
+          'they do not hold the drain open', read_only=True),
     Param('min_free_mb', 100.0, '[MiB] less free disk: refuse to start, or stop'),
     Param('nice', 10, 'CPU niceness added to the whole process; 0 = as started',
           read_only=True),
@@ -151,6 +156,8 @@ class RecorderNode(Node):
         self.path = Path(values['output_dir'] or Path(values['bags_dir']) / self.run_name)
         self.patterns = [topic_pattern(t, self.get_namespace()) for t in values['topics']]
         self.include_hidden = bool(values['include_hidden'])
+        self.periodic = [topic_pattern(t, self.get_namespace())
+                         for t in values['periodic_topics']]
         self.writer = self._open_writer(self.path)
         self.typestore = bag_typestore()
         self.subscriptions_by_topic: dict[str, object] = {}
@@ -160,6 +167,7 @@ class RecorderNode(Node):
         self.unflushed = 0           # ... of them since the last flush
         self.last_error = ''
         self.last_receive = time.monotonic()
+        self.last_drain_topic = ''   # ... and the topic it came on
         self.finished = False   # True ends the spin (lg_ros.nodes.runner), with exit_code
         self.exit_code = 0
         # Wall-clock timers: with use_sim_time the ROS clock stands still until /clock starts.
@@ -232,6 +240,7 @@ class RecorderNode(Node):
             self._skip(topic, str(exc))
             return
         offered = [info.qos_profile for info in publishers]
+        periodic = any(p.match(topic) for p in self.periodic)
         type_hash = _rihs01(publishers[0]) or self.typestore.hash_rihs01(msgtype)
         msgdef, _ = self.typestore.generate_msgdef(msgtype, ros_version=2)
         connection = self.writer.add_connection(
@@ -255,10 +264,11 @@ class RecorderNode(Node):
             self.counts[topic] += 1
             self.written.add()
             self.unflushed += 1
-            self.last_receive = time.monotonic()
+            if not periodic:
+                self.last_receive, self.last_drain_topic = time.monotonic(), topic
 
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            msg_class, topic, record, recording_qos(offered), raw=True)
+            msg_class, topic, record, recording_qos(offered, volatile=periodic), raw=True)
         self.get_logger().info(f'recording {topic} [{msgtype}]')
 
     def _skip(self, topic: str, why: str) -> None:
@@ -316,23 +326,34 @@ class RecorderNode(Node):
                     'bag': str(self.path), 'last_error': self.last_error})
 
     def on_shutdown(self, executor) -> None:
-        """Take what is still queued (until quiet for drain_idle), then close the bag. The
-        heartbeat goes on while it drains: a slow drain is not a hang."""
+        """Take what is still queued (until no topic but the periodic ones has brought a
+        message for drain_idle), then close the bag. The heartbeat goes on while it drains:
+        a slow drain is not a hang. The periodic topics are still recorded while it lasts,
+        but every node reports on /diagnostics (the recorder too) for as long as it runs,
+        so with them the drain would end only at drain_timeout."""
         if self.writer is None:   # stopped already, and said why
             self.diagnostics.close()
             return
         self.diagnostics.publish()   # its own last report goes into the bag too
-        deadline = time.monotonic() + self.settings.drain_timeout
-        self.last_receive = time.monotonic()
+        start = time.monotonic()
+        deadline = start + self.settings.drain_timeout
+        self.last_receive, self.last_drain_topic = start, ''
         while (time.monotonic() - self.last_receive < self.settings.drain_idle
                and time.monotonic() < deadline):
             executor.spin_once(timeout_sec=0.05)
+        still_coming = time.monotonic() - self.last_receive < self.settings.drain_idle
+        if self.last_drain_topic and still_coming:
+            self.get_logger().warning(
+                f'drain_timeout ({self.settings.drain_timeout:g} s) reached while '
+                f'{self.last_drain_topic} still brought messages; closing the bag. A topic '
+                'that never goes quiet belongs in periodic_topics')
         writer, self.writer = self.writer, None
         writer.close()
         self.diagnostics.close()
         total = sum(self.counts.values())
         self.get_logger().info(f'closed {self.path}: {total} messages on '
-                               f'{len(self.counts)} topics')
+                               f'{len(self.counts)} topics, after draining for '
+                               f'{time.monotonic() - start:.1f} s')
 
 
 def message_class(msgtype: str) -> type:

@@ -1,9 +1,10 @@
-"""recorder_node: a SIGINT mid-drop leaves a bag both readers open; an existing bag
-directory is refused before anything is recorded; its threads run at its nice level and
-under SCHED_IDLE."""
+"""recorder_node: a SIGINT mid-drop leaves a bag both readers open; another subsystem's
+/diagnostics do not hold the drain open; an existing bag directory is refused before
+anything is recorded; its threads run at its nice level and under SCHED_IDLE."""
 from __future__ import annotations
 
 import os
+import re
 import threading
 import time
 from pathlib import Path
@@ -65,6 +66,76 @@ def test_sigint_mid_drop_leaves_a_valid_bag(start_node, ros, tmp_path):
     caller.join(timeout=120)
     ros.node.destroy_subscription(watch)
     assert replies and replies[0].result.ok  # the simulator served on, recorder gone
+
+
+def stop_beside_a_neighbour(start_node, ros, bag_dir: Path, durability: str, *params: str
+                            ) -> tuple[int, str, int]:
+    """A recorder (with `params`) stopped while another node of this graph reports on
+    /diagnostics at 20 Hz, as other aircraft subsystems would, with `durability`. The
+    neighbour starts after the recorder has subscribed to /diagnostics (for its own
+    transient-local reports). Returns the recorder's exit code, its log, and how many of
+    the neighbour's reports its bag holds."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from support.ros_helpers import wait_for
+    recorder = start_node('recorder_node', '-p', f'output_dir:={bag_dir}', *params)
+    wait_for(lambda: 'recording /diagnostics' in recorder.output(), 60,
+             'the recorder to record /diagnostics')
+    qos = QoSProfile(depth=10, durability=getattr(DurabilityPolicy, durability))
+    publisher = ros.node.create_publisher(DiagnosticArray, '/diagnostics', qos)
+    report = DiagnosticArray(status=[DiagnosticStatus(name='neighbour', message='ok')])
+    timer = None
+    try:
+        wait_for(lambda: publisher.get_subscription_count() > 0, 30,
+                 "the recorder's subscription to match the neighbour")
+        timer = ros.node.create_timer(0.05, lambda: publisher.publish(report))
+        time.sleep(1.5)
+        code = recorder.stop(timeout=15.0)
+    finally:
+        if timer is not None:
+            ros.node.destroy_timer(timer)
+        ros.node.destroy_publisher(publisher)
+    assert open_with_both_readers(bag_dir)['/diagnostics'] > 0
+    return code, recorder.output(), neighbour_reports(bag_dir)
+
+
+def neighbour_reports(bag_dir: Path) -> int:
+    from rosbags.highlevel import AnyReader
+    with AnyReader([bag_dir]) as reader:
+        connections = [c for c in reader.connections if c.topic == '/diagnostics']
+        return sum(any(s.name == 'neighbour' for s in reader.deserialize(raw, c.msgtype).status)
+                   for c, _, raw in reader.messages(connections=connections))
+
+
+def drain_seconds(log: str) -> float:
+    return float(re.search(r'after draining for ([\d.]+) s', log).group(1))
+
+
+def test_a_neighbours_diagnostics_are_recorded_and_do_not_hold_the_drain_open(
+        start_node, ros, tmp_path):
+    """A volatile neighbour (as ROS's diagnostic_updater publishes) appearing after the
+    recorder subscribed is recorded; stopped, the recorder takes its reports while it
+    drains, but closes its bag once drain_idle passes with nothing else, long before its
+    drain_timeout (20 s; the stop escalates after 15 s)."""
+    code, log, reports = stop_beside_a_neighbour(start_node, ros, tmp_path / 'bag', 'VOLATILE',
+                                                 '-p', 'drain_timeout:=20.0')
+    assert code == 0, log
+    assert 'drain_timeout' not in log, log
+    assert drain_seconds(log) < 5.0, log
+    assert reports > 10, reports      # 20 Hz for over a second
+
+
+def test_a_topic_that_never_goes_quiet_drains_until_drain_timeout(start_node, ros, tmp_path):
+    """The control: with /diagnostics not among the periodic topics, a transient-local
+    neighbour's reports (which match either way) hold the drain open to its drain_timeout
+    (3 s), and the recorder says which topic did."""
+    code, log, reports = stop_beside_a_neighbour(
+        start_node, ros, tmp_path / 'bag', 'TRANSIENT_LOCAL', '-p', 'drain_timeout:=3.0',
+        '-p', "periodic_topics:=['/clock']")
+    assert code == 0, log
+    assert 'drain_timeout (3 s) reached while /diagnostics still brought messages' in log, log
+    assert drain_seconds(log) >= 3.0, log
+    assert reports > 10, reports
 
 
 def test_existing_output_directory_is_refused(start_node, tmp_path):
