@@ -71,6 +71,18 @@ def recording_qos(offered: list[QoSProfile], volatile: bool = False) -> QoSProfi
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 
 
+def refused_offer(asked: QoSProfile, offered: QoSProfile) -> str:
+    """Why DDS never matches a publisher offering `offered` to a subscription asking
+    `asked` ('' when it does): the request is stronger in reliability or durability."""
+    if (asked.reliability == ReliabilityPolicy.RELIABLE
+            and offered.reliability == ReliabilityPolicy.BEST_EFFORT):
+        return 'it offers best effort and the subscription asks reliable'
+    if (asked.durability == DurabilityPolicy.TRANSIENT_LOCAL
+            and offered.durability == DurabilityPolicy.VOLATILE):
+        return 'it offers volatile and the subscription asks transient-local'
+    return ''
+
+
 def service_qos(depth: int = 1000) -> QoSProfile:
     """Evaluate/run_drop requests and responses: reliable, and deep enough to queue every
     request an optimiser has outstanding at one simulator. The ROS default (KEEP_LAST 10)
@@ -101,4 +113,4 @@ def to_rosbags_qos(profile: QoSProfile):
 
 
 __all__ = ['SERIES_DEPTH', 'clock_qos', 'diagnostics_qos', 'latched_qos', 'progress_qos',
-           'recording_qos', 'series_qos', 'service_qos', 'to_rosbags_qos']
+           'recording_qos', 'refused_offer', 'series_qos', 'service_qos', 'to_rosbags_qos']

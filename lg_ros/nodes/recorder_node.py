@@ -30,7 +30,7 @@ from lg_ros.errors import ConfigError
 from lg_ros.nodes.diagnostics import ERROR, OK, Health, NodeDiagnostics, Rate
 from lg_ros.nodes.parameters import (Param, check, declare, finite_non_negative,
                                      finite_positive, on_set)
-from lg_ros.nodes.qos import recording_qos, to_rosbags_qos
+from lg_ros.nodes.qos import recording_qos, refused_offer, to_rosbags_qos
 from lg_ros.nodes.runner import run_node
 from lg_ros.runs import default_run_name
 
@@ -162,6 +162,8 @@ class RecorderNode(Node):
         self.typestore = bag_typestore()
         self.subscriptions_by_topic: dict[str, object] = {}
         self.skipped: set[str] = set()
+        self.publisher_counts: dict[str, int] = {}   # ... of the recorded topics, last seen
+        self.refused: set[tuple[str, bytes]] = set()  # (topic, publisher gid) warned of
         self.counts: dict[str, int] = {}
         self.written = Rate()        # messages written, for /diagnostics
         self.unflushed = 0           # ... of them since the last flush
@@ -220,7 +222,10 @@ class RecorderNode(Node):
         if self.writer is None:
             return
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscriptions_by_topic or topic in self.skipped:
+            if topic in self.subscriptions_by_topic:
+                self._check_new_publishers(topic)
+                continue
+            if topic in self.skipped:
                 continue
             if not self._wanted(topic):
                 continue
@@ -231,6 +236,25 @@ class RecorderNode(Node):
                 self._skip(topic, f'it has several types {types}')
                 continue
             self._subscribe(topic, types[0], publishers)
+
+    def _check_new_publishers(self, topic: str) -> None:
+        """Warn of a publisher that came after the subscription and offers less than it
+        asks (the subscription asks what the first publishers offered): DDS never matches
+        it, so none of its messages are recorded. rosbag2 warns the same way."""
+        count = self.count_publishers(topic)
+        if count == self.publisher_counts.get(topic):
+            return
+        self.publisher_counts[topic] = count
+        asked = self.subscriptions_by_topic[topic].qos_profile
+        for info in self.get_publishers_info_by_topic(topic):
+            why = refused_offer(asked, info.qos_profile)
+            key = (topic, bytes(info.endpoint_gid))
+            if why and key not in self.refused:
+                self.refused.add(key)
+                node = f'{info.node_namespace.rstrip("/")}/{info.node_name}'
+                self.last_error = (f'not recording {topic} from {node}: {why}; a recorder '
+                                   'started after that publisher records both')
+                self.get_logger().warning(self.last_error)
 
     def _subscribe(self, topic: str, msgtype: str, publishers: list) -> None:
         try:
@@ -248,6 +272,7 @@ class RecorderNode(Node):
             offered_qos_profiles=[to_rosbags_qos(q) for q in offered])
         offset = stamp_offset(self.typestore, msgtype)
         self.counts[topic] = 0
+        self.publisher_counts[topic] = len(publishers)
 
         def record(data: bytes) -> None:
             if self.writer is None:

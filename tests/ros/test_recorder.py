@@ -138,6 +138,34 @@ def test_a_topic_that_never_goes_quiet_drains_until_drain_timeout(start_node, ro
     assert reports > 10, reports
 
 
+def test_a_later_publisher_the_subscription_cannot_match_is_named(start_node, ros, tmp_path):
+    """The recording asks what a topic's first publishers offered (reliable here); a
+    best-effort publisher that comes later is never matched by DDS, and the recorder says
+    so rather than leave its messages silently out of the bag."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from support.ros_helpers import wait_for
+    topic = '/landing_gear/neighbour_status'
+    first = ros.node.create_publisher(String, topic, QoSProfile(depth=10))
+    later = None
+    try:
+        recorder = start_node('recorder_node', '-p', f'output_dir:={tmp_path / "bag"}')
+        wait_for(lambda: f'recording {topic}' in recorder.output(), 60,
+                 f'the recorder to record {topic}')
+        later = ros.node.create_publisher(String, topic, QoSProfile(
+            depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+        wait_for(lambda: 'not recording' in recorder.output(), 30,
+                 'the recorder to name the publisher it cannot match')
+    finally:
+        for publisher in (first, later):
+            if publisher is not None:
+                ros.node.destroy_publisher(publisher)
+    line = next(x for x in recorder.output().splitlines() if 'not recording' in x)
+    assert f'not recording {topic} from /{ros.node.get_name()}' in line, line
+    assert 'offers best effort and the subscription asks reliable' in line, line
+    assert recorder.stop() == 0, recorder.output()
+
+
 def test_existing_output_directory_is_refused(start_node, tmp_path):
     existing = tmp_path / 'taken'
     existing.mkdir()
