@@ -8,6 +8,8 @@ launch: launch/pipeline.launch.py; systemd's Restart=). `lg pipeline` has the sa
 built in. Only a process on this host is killed, and only the very process that reported
 (its pid with the same start time), never a later one that was given its pid. A node is
 watched from its first report on; once killed, it is watched again when it reports again.
+Reports that do not name their process (other ROS nodes' statuses on /diagnostics) are not
+watched: nothing says which process to kill, and such a node may report only now and then.
 Its own health, with what it killed, goes to /diagnostics too.
 
     ros2 run lg_ros watchdog_node --ros-args -p hang_timeout:=10.0
@@ -27,6 +29,9 @@ from lg_ros.nodes.runner import run_node
 PARAMS = [
     Param('hang_timeout', 10.0, '[s] a node silent this long on /diagnostics is hung: killed'),
 ]
+
+
+IDENTITY_KEYS = frozenset(process_identity())   # what a report names its process by
 
 
 class WatchdogNode(Node):
@@ -54,15 +59,20 @@ class WatchdogNode(Node):
 
     def check(self) -> None:
         """Kill every node silent for hang_timeout whose process is on this host."""
-        me = self.get_fully_qualified_name()
-        for name in self.heartbeats.names():
+        for name in self._watched():
             heard = self.heartbeats.heard(name)
             silent = self.heartbeats.silent_for(name)
-            if name == me or silent is None or silent < self.hang_timeout \
+            if silent is None or silent < self.hang_timeout \
                     or self.killed.get(name) == heard:
                 continue
             self.killed[name] = heard              # its next report is a new process's
             self._kill(name, self.heartbeats.values(name), silent)
+
+    def _watched(self) -> list[str]:
+        """Every node but this one whose latest report names its process."""
+        me = self.get_fully_qualified_name()
+        return [name for name in self.heartbeats.names() if name != me
+                and IDENTITY_KEYS <= self.heartbeats.values(name).keys()]
 
     def _kill(self, name: str, reported: dict[str, str], silent: float) -> None:
         if reported.get('host') != self.host or not reported.get('pid', '').isdigit():
@@ -79,7 +89,7 @@ class WatchdogNode(Node):
                                   'killed')
 
     def _health(self) -> Health:
-        watched = [n for n in self.heartbeats.names() if n != self.get_fully_qualified_name()]
+        watched = self._watched()
         return Health(level=ERROR if self.last_error else OK,
                       message=f'watching {len(watched)} nodes; {self.kills} killed as hung',
                       values={'watched': len(watched), 'killed': self.kills,
