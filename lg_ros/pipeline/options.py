@@ -9,6 +9,7 @@ from typing import Any
 import yaml
 
 from lg_ros.errors import ConfigError
+from lg_ros.pipeline.processes import STOP_TIMEOUT
 
 _FILE_ONLY = {'quick'}                      # keys of the file that are not options
 
@@ -55,7 +56,7 @@ class PipelineOptions:
     cases: Path | None = None                 # landing cases YAML; None = the gear's own drop
     params_files: dict = field(default_factory=dict)  # node -> ROS params file
     startup_timeout: float = 300.0
-    stop_timeout: float = 60.0
+    stop_timeout: float = STOP_TIMEOUT
     hang_timeout: float = 10.0                # [s] of heartbeat silence that makes a node hung
     restart: RestartPolicy = RestartPolicy()
     progress: bool = True
@@ -97,7 +98,8 @@ class PipelineOptions:
         if not all(isinstance(p, str) for p in params_files.values()):
             raise ConfigError(f'{path}: params_files must map node names to file paths')
         timeouts = {key: float(get(key, (int, float), default)) for key, default in
-                    (('startup_timeout', 300.0), ('stop_timeout', 60.0), ('hang_timeout', 10.0))}
+                    (('startup_timeout', 300.0), ('stop_timeout', STOP_TIMEOUT),
+                     ('hang_timeout', 10.0))}
         for key, value in timeouts.items():
             if key != 'hang_timeout' and not 0 < value < float('inf'):
                 raise ConfigError(f'{path}: {key} must be a time > 0, got {value}')

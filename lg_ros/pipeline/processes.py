@@ -30,6 +30,9 @@ from pathlib import Path
 from lg_ros.errors import LgError
 
 PACKAGE = 'lg_ros'
+# [s] after SIGINT before a node is escalated to SIGTERM: longer than the recorder's
+# drain_timeout (30 s), so a recorder that drains for all of it still closes its bag itself
+STOP_TIMEOUT = 60.0
 
 
 def executable(name: str) -> Path:
@@ -172,7 +175,7 @@ class NodeProcess:
             return False
         return stat[stat.rindex(')') + 2] in 'Tt'      # the state, after '(comm) '
 
-    def stop(self, timeout: float = 30.0,
+    def stop(self, timeout: float = STOP_TIMEOUT,
              give_up: Callable[[], bool] = lambda: False) -> int:
         """SIGINT (the node drains and flushes), then SIGTERM, then SIGKILL; the exit code.
         `give_up()`, asked every 0.1 s while it drains, true: SIGKILL at once."""

@@ -75,3 +75,20 @@ def test_landing_cases_from_the_file_or_the_flag_and_bad_ones_fail_first(tmp_pat
     assert _load_cases(str(cs25), '').names == _load_cases('', cs25.read_text()).names
     with pytest.raises(ConfigError, match="goal's cases_yaml: case a: role"):
         _load_cases(str(cs25), bad.read_text())
+
+
+def test_a_stop_outlasts_the_recorders_longest_drain() -> None:
+    """A node is escalated to SIGTERM only after a recorder draining for all of its
+    drain_timeout has closed its bag and waited for its last report to be acknowledged, in
+    `lg pipeline` (stop_timeout) and in the tests."""
+    import yaml
+    from lg_ros.nodes.diagnostics import FINAL_REPORT_TIMEOUT
+    from lg_ros.nodes.recorder_node import PARAMS
+    from lg_ros.pipeline.processes import STOP_TIMEOUT
+    drain = next(p.default for p in PARAMS if p.name == 'drain_timeout')
+    shipped = yaml.safe_load((REPO / 'config' / 'recorder.yaml').read_text())
+    assert shipped['/**']['ros__parameters']['drain_timeout'] == drain
+    pipeline = yaml.safe_load((REPO / 'config' / 'pipeline.yaml').read_text())
+    longest = drain + FINAL_REPORT_TIMEOUT
+    assert STOP_TIMEOUT > longest and pipeline['stop_timeout'] > longest
+    assert PipelineOptions().stop_timeout == STOP_TIMEOUT
