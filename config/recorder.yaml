@@ -10,7 +10,7 @@
     include_hidden: false       # hidden topics (action internals) are not recorded
     discovery_period: 0.5       # [s]
     flush_interval: 1.0         # [s] a SIGKILL loses at most this much
-    drain_idle: 0.5             # [s] on stop, drain until quiet this long
+    drain_idle: 0.5             # [s] on stop, drain until only periodic topics bring messages this long
     drain_timeout: 30.0         # [s] ... at most
     periodic_topics: ['/clock', '/diagnostics']  # tick while any node runs: subscribed volatile, and they do not hold the drain open
     nice: 10                    # CPU niceness added to all its threads: simulators beside it keep their cores

@@ -109,7 +109,8 @@ PARAMS = [
     Param('include_hidden', False, 'record hidden topics (action internals)', read_only=True),
     Param('discovery_period', 0.5, '[s] how often new topics are looked for'),
     Param('flush_interval', 1.0, '[s] chunk flush period: SIGKILL loses at most this; 0 = off'),
-    Param('drain_idle', 0.5, '[s] on stop: drain until quiet this long'),
+    Param('drain_idle', 0.5, '[s] on stop: drain until only periodic topics bring messages '
+          'for this long'),
     Param('drain_timeout', 30.0, '[s] on stop: drain at most this long'),
     Param('periodic_topics', ['/clock', '/diagnostics'],
           'globs of topics that tick for as long as a node runs: subscribed volatile, and '
