@@ -18,7 +18,6 @@ usage: python bench/bench_cases.py [--config config/scm_quick.yaml] [--rounds 2]
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
@@ -29,6 +28,7 @@ from lg_ros.cases import load_cases
 from lg_ros.gear_problem import GearProblem
 from lg_ros.model import evaluate_conditions, load_gear_params
 from lg_ros.scm import load_scm_config, optimise
+from loadavg import load_tag  # bench/
 
 REPO = Path(__file__).resolve().parents[1]
 CS25 = REPO / 'config' / 'cases' / 'cs25.yaml'
@@ -50,9 +50,8 @@ def constraint_ranges(samples: int = 400) -> None:
     import numpy as np
 
     from lg_ros.envelope import judge
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER
-    lower, upper = np.array(DESIGN_LOWER), np.array(DESIGN_UPPER)
-    designs = lower + np.random.default_rng(0).random((samples, 4)) * (upper - lower)
+    from lg_ros.model import draw_designs
+    designs = draw_designs(samples, 0)
     cases = load_cases(CS25)
     gears = cases.gears(load_gear_params().replace(V0=6.5e-3))
     judged = judge(cases, gears, evaluate_conditions(gears, designs), 'flexible')
@@ -106,7 +105,7 @@ def main() -> None:
                 print(f'round {round_ + 1} {label:24s} {r["designs"]:7d} designs '
                       f'{r["designs"] * r["cases"]:7d} drops  drop time {r["drop_time"]:7.2f} s '
                       f'({1e3 * r["per_design"]:.3f} ms/design)  wall {r["wall"]:6.1f} s  '
-                      f'load {os.getloadavg()[0]:.2f}', flush=True)
+                      f'{load_tag()}', flush=True)
     three = best['cs25 (3 cases)']['per_design']
     one = best['design_landing_weight']['per_design']
     separate = sum(best[name]['per_design'] for name in files if name != 'cs25 (3 cases)')

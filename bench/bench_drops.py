@@ -27,6 +27,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / 'tests')]   # this checkout's lg_ros, not an installed one
 
+from loadavg import load_tag  # noqa: E402  (bench/)
+
 CASES = (('flexible', 'hybrid'), ('two_mass', 'linear'))
 GENERAL = ('flexible', 'table')     # the general gear of general_gear(), MODEL.md §12
 
@@ -104,10 +106,6 @@ def careful_user_anchor(jobs, tight) -> tuple[float, np.ndarray]:
     return float('nan'), np.array([r.cpu_seconds for r in tight])
 
 
-def _load() -> str:
-    return f'[load {os.getloadavg()[0]:.2f}]'
-
-
 def _batch_wall(params, designs, model, tire) -> float:
     """Wall time of one batch through evaluate_designs."""
     from lg_ros.model import evaluate_designs
@@ -129,7 +127,7 @@ def _run(params, designs, model, tire, repeat):
         walls.append(time.perf_counter() - wall0)
         cpus.append(time.process_time() - cpu0)
     wall, cpu = float(np.median(walls)), float(np.median(cpus))
-    load = _load()
+    load = load_tag()
     metrics = np.empty((len(designs), core.N_METRICS))
     status = np.empty(len(designs), dtype=np.int64)
     drop_api._run_batch(params, model, designs, tire, metrics, status)
@@ -166,15 +164,13 @@ def main() -> None:
                      f'anchor and the accuracy lines need reference drops')
 
     import numba
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, evaluate_designs, \
-        load_gear_params
+    from lg_ros.model import DESIGN_V0, draw_designs, evaluate_designs, load_gear_params
     from lg_ros.model import drop as drop_api
     from lg_ros.model import integrator as core
     from lg_ros.model.structure import build_structure
     from support.radau_reference import reference_batch
     params = load_gear_params().replace(V0=DESIGN_V0)
-    rng = np.random.default_rng(args.seed)
-    designs = DESIGN_LOWER + rng.random((args.designs, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+    designs = draw_designs(args.designs, args.seed)
     t1 = time.perf_counter()
     for model, tire in CASES:
         evaluate_designs(params, designs[:2], model, tire)   # compile or load the cache
@@ -187,7 +183,7 @@ def main() -> None:
           f'{drop_api.TOL_DISPLACEMENT:g} m, {drop_api.TOL_VELOCITY:g} m/s')
     print(f'machine: {os.cpu_count()} cpus, numba threads {numba.get_num_threads()} '
           f'({numba.threading_layer()} layer); numba compile / cache load {compile_s:.1f} s '
-          f'{_load()}')
+          f'{load_tag()}')
     for model, tire in CASES:
         ev, wall, cpu, load, m, walls = _run(params, designs, model, tire,
                                              max(1, args.repeat))
@@ -198,14 +194,14 @@ def main() -> None:
         count = args.designs
         refs = reference_batch([(params, d, model, tire) for d in designs[:args.reference]],
                                processes=2)
-        ref_load = _load()
+        ref_load = load_tag()
         ref_cpu = np.array([r.cpu_seconds for r in refs])
         ref_walls = np.array([r.wall_seconds for r in refs])
         ref_wall = ref_walls.sum() / 2 / len(refs)        # 2 processes ran side by side
         err, key = _worst_error(ev, refs)
         jobs = [(params, d, model, tire) for d in designs[:args.reference]]
         anchor_rtol, anchor_cpu = careful_user_anchor(jobs, refs)
-        anchor_load = _load()
+        anchor_load = load_tag()
         print(f'\n{model} + {tire}: {int((~ok).sum())} of {count} drops failed (bottomed etc.)')
         print(f'  drops/s                     {count / wall:10.0f}          {load}  (median of '
               f'{len(walls)} runs; {count / walls.max():.0f}-{count / walls.min():.0f})')
@@ -243,7 +239,7 @@ def main() -> None:
     for _ in range(max(1, args.repeat)):
         general_walls.append(_batch_wall(general, designs, *GENERAL))
         paper_walls.append(_batch_wall(params, designs, *CASES[0]))
-    load = _load()
+    load = load_tag()
     wall = float(np.median(general_walls))
     print(f'\ngeneral gear (A_hyd, p_atm, table tire, honeycomb lift; {GENERAL[0]}): '
           f'{int((~ev.ok).sum())} of {args.designs} drops failed')

@@ -33,12 +33,11 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / 'tests')]   # lg_ros and the tests' support helpers
+
+from loadavg import load_tag  # noqa: E402  (bench/)
+
 TARGET = 1.3
 PARETO_TOPIC = '/landing_gear/scm/pareto'
-
-
-def _load() -> str:
-    return f'[load {os.getloadavg()[0]:.2f}]'
 
 
 def _bag_pareto(bag: Path) -> np.ndarray:
@@ -99,7 +98,7 @@ def one_after_the_other(args, bags: Path) -> tuple[dict, list[str]]:
             gaps = ', '.join(f'{node} {gap:.2f} s'
                              for node, gap in sorted(run.heartbeat_gaps.items()))
             notes += [line for line in [stopped] if line]
-            notes.append(f'{name}: longest heartbeat gaps: {gaps} {_load()}')
+            notes.append(f'{name}: longest heartbeat gaps: {gaps} {load_tag()}')
     return runs, notes
 
 
@@ -150,9 +149,9 @@ def main() -> int:
     from lg_ros.pipeline import PipelineOptions
     hang = PipelineOptions.from_config(REPO / 'config' / 'pipeline.yaml').hang_timeout
     bags = Path(tempfile.mkdtemp(prefix='bench_hang_'))
-    before = _load()
+    before = load_tag()
     runs, notes = (one_after_the_other if args.one_after_the_other else side_by_side)(args, bags)
-    after = _load()
+    after = load_tag()
     mode = ('one after the other' + (f', {args.hogs} CPU hogs beside' if args.hogs else '')
             if args.one_after_the_other else 'side by side, a core each')
     print(f'bench_hang: {args.scm.name}, {args.simulators} simulators, hang_timeout {hang:g} s, '

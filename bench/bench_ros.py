@@ -33,11 +33,11 @@ def main() -> int:
     os.environ.update(ros_env(domain))
     import rclpy
     from lg_interfaces.srv import EvaluateDesigns
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, evaluate_designs, load_gear_params
+    from lg_ros.model import draw_designs, evaluate_designs, load_gear_params
 
     gear = load_gear_params()
     rng = np.random.default_rng(2017)
-    batches = [rng.uniform(DESIGN_LOWER, DESIGN_UPPER, (args.batch_size, 4))
+    batches = [draw_designs(args.batch_size, rng)
                for _ in range(args.batches)]
     env = dict(os.environ, PYTHONPATH=str(REPO))
     sim = subprocess.Popen([sys.executable, '-m', 'lg_ros.nodes.simulator_node'], env=env,

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 import tempfile
 import threading
 import time
@@ -30,12 +29,12 @@ from pathlib import Path
 import numpy as np
 
 from lg_ros.pipeline.processes import private_domain_id, python_node, ros_env, start_node
-from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, evaluate_designs, load_gear_params
+from lg_ros.model import draw_designs, evaluate_designs, load_gear_params
 from lg_ros.paths import ensure_ament_prefix
 
 
 def designs(n: int, seed: int = 6) -> np.ndarray:
-    return DESIGN_LOWER + np.random.default_rng(seed).random((n, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+    return draw_designs(n, seed)
 
 
 def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path,

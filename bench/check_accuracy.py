@@ -10,7 +10,6 @@ script runs as many as asked (the acceptance: 50), which takes minutes of refere
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
@@ -20,6 +19,8 @@ import numpy as np
 # The reference and the comparison are test code (tests/support/), not part of lg_ros.
 REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO), str(REPO / 'tests')]   # this checkout's lg_ros, not an installed one
+
+from loadavg import load_tag  # noqa: E402  (bench/)
 
 
 def main() -> int:
@@ -43,8 +44,8 @@ def main() -> int:
     wall = time.perf_counter() - t0
     print(f'{len(designs)} designs x 2 models x 3 tire laws = {6 * len(designs)} drops, '
           f'seed {args.seed}; {wall:.0f} s wall, reference {np.mean(times):.2f} s per drop '
-          f'(spread {np.min(times):.2f}-{np.max(times):.2f} s); load average '
-          f'{os.getloadavg()[0]:.2f}')
+          f'(spread {np.min(times):.2f}-{np.max(times):.2f} s) '
+          f'{load_tag()}')
     print(f'{"metric":<18}{"worst error":>14}{"tolerance":>11}{"guard":>9}  at')
     for key, (error, case) in sorted(worst.items()):
         unit = ' s' if key == 'settling_time' else ''

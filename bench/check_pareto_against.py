@@ -34,6 +34,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path[:0] = [str(REPO / 'bench'), str(REPO / 'tests')]
 
 from against_revision import export  # noqa: E402  (bench/, one home for the export)
+from loadavg import load_tag  # noqa: E402
 
 OBJECTIVES = ('F1', 'F2', 'F3', 'F4')
 GUARD_RELATIVE = 2e-3     # F1..F3, as tests/support/accuracy_cases.GUARD
@@ -122,7 +123,7 @@ def main() -> int:
         summary = runs[side][0]
         print(f'{side:>14}: {summary["pareto_points"]} Pareto points, '
               f'{summary["evaluations"]} evaluations, {summary["cache_hits"]} cache hits '
-              f'({time.perf_counter() - started:.0f} s) [load {os.getloadavg()[0]:.2f}]')
+              f'({time.perf_counter() - started:.0f} s) {load_tag()}')
     (ours_summary, ours), (_, theirs) = runs['this checkout'], runs[args.rev]
     print(f'in both sets {len(ours & theirs)}, only in this checkout\'s {len(ours - theirs)}, '
           f'only in {args.rev}\'s {len(theirs - ours)}')

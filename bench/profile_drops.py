@@ -24,7 +24,9 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-sys.path[:0] = [str(REPO)]     # this checkout's lg_ros, not an installed one
+sys.path[:0] = [str(REPO), str(REPO / 'bench')]   # this checkout's lg_ros; bench/
+
+from loadavg import load_tag  # noqa: E402  (bench/)
 
 READY = 'profile_drops: ready'
 
@@ -72,12 +74,11 @@ def child(args) -> None:
     import numpy as np
     from numba.core.registry import CPUDispatcher
 
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, load_gear_params
+    from lg_ros.model import DESIGN_V0, draw_designs, load_gear_params
     from lg_ros.model import drop as drop_api
     from lg_ros.model import integrator as core
     params = load_gear_params().replace(V0=DESIGN_V0)
-    rng = np.random.default_rng(args.seed)
-    designs = DESIGN_LOWER + rng.random((args.designs, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+    designs = draw_designs(args.designs, args.seed)
     metrics = np.empty((args.designs, core.N_METRICS))
     status = np.empty(args.designs, dtype=np.int64)
     drop_api._run_batch(params, args.model, designs, args.tire, metrics, status)
@@ -97,7 +98,7 @@ def child(args) -> None:
     trials = float(metrics[:, core.M_TRIALS].sum()) * args.rounds
     print(f'{args.rounds} rounds of {args.designs} drops ({args.model} + {args.tire}, one '
           f'thread): {cpu / (args.rounds * args.designs) * 1e3:.3f} ms CPU per drop, '
-          f'{cpu / trials * 1e9:.0f} ns per trial step [load {os.getloadavg()[0]:.2f}]',
+          f'{cpu / trials * 1e9:.0f} ns per trial step {load_tag()}',
           flush=True)
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from lg_ros.pipeline.processes import private_domain_id, python_node, ros_env, start_node
-from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, evaluate_designs, load_gear_params
+from lg_ros.model import draw_designs, evaluate_designs, load_gear_params
 from lg_ros.paths import ensure_ament_prefix
 
 
@@ -45,7 +45,7 @@ def client_loop(context, index: int, args, stop_at: float, stats: dict, lock) ->
     rng = np.random.default_rng(index)
     try:
         while time.monotonic() < stop_at:
-            designs = DESIGN_LOWER + rng.random((args.batch, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+            designs = draw_designs(args.batch, rng)
             sent = time.perf_counter()
             future = client.call_async(EvaluateDesigns.Request(designs=designs.ravel().tolist(),
                                                                n_designs=args.batch))
@@ -74,8 +74,7 @@ def main() -> int:
     from lg_interfaces.srv import EvaluateDesigns
 
     params = load_gear_params()
-    batch = DESIGN_LOWER + np.random.default_rng(0).random((args.batch, 4)) * (
-        DESIGN_UPPER - DESIGN_LOWER)
+    batch = draw_designs(args.batch, 0)
     evaluate_designs(params, batch[:1])
     started = time.perf_counter()
     evaluate_designs(params, batch)

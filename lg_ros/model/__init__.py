@@ -3,8 +3,8 @@ from lg_ros.model.compiled_cache import drop_stale_cache
 
 drop_stale_cache()   # before a compiled function first loads from numba's cache
 from lg_ros.model.design import (DESIGN_LOWER, DESIGN_NAMES, DESIGN_UNITS, DESIGN_UPPER,
-                                 DESIGN_V0, PAPER_OPTIMUM, check_design, parse_design,
-                                 validate_designs)
+                                 DESIGN_V0, PAPER_OPTIMUM, check_design, draw_designs,
+                                 parse_design, validate_designs)
 from lg_ros.model.drop import (GEAR_METRIC_NAMES, METRIC_NAMES, METRIC_UNITS, OBJECTIVE_NAMES,
                                OBJECTIVE_UNITS, PAPER_TIRE_MODELS, STEP, TIRE_MODE_NAMES, TIRE_MODELS, DropResult, Evaluation,
                                evaluate_conditions, evaluate_designs, evaluate_gears,
@@ -15,7 +15,7 @@ from lg_ros.model.structure import MODELS
 
 __all__ = [
     'DESIGN_LOWER', 'DESIGN_NAMES', 'DESIGN_UNITS', 'DESIGN_UPPER', 'DESIGN_V0', 'PAPER_OPTIMUM',
-    'check_design', 'parse_design', 'validate_designs', 'GEAR_METRIC_NAMES', 'METRIC_NAMES',
+    'check_design', 'draw_designs', 'parse_design', 'validate_designs', 'GEAR_METRIC_NAMES', 'METRIC_NAMES',
     'METRIC_UNITS', 'PAPER_TIRE_MODELS',
     'OBJECTIVE_NAMES', 'OBJECTIVE_UNITS', 'STEP', 'TIRE_MODE_NAMES', 'TIRE_MODELS',
     'DropResult', 'Evaluation', 'evaluate_conditions', 'evaluate_designs', 'evaluate_gears',

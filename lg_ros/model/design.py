@@ -95,6 +95,18 @@ def check_design(design: Any, lower: Sequence[float] | None = None,
     return np.asarray(design, dtype=float)
 
 
+def draw_designs(count: int, rng: np.random.Generator | int,
+                 lower: Sequence[float] = DESIGN_LOWER,
+                 upper: Sequence[float] = DESIGN_UPPER) -> np.ndarray:
+    """count designs (count, 4) drawn uniformly from the box [lower, upper] (by default
+    Table 3's), from rng or from a Generator seeded with it. Every random design of the
+    benches and tests comes from here, so one seed names the same designs in all of them."""
+    if not isinstance(rng, np.random.Generator):
+        rng = np.random.default_rng(rng)
+    low = np.asarray(lower, dtype=float)
+    return low + rng.random((count, 4)) * (np.asarray(upper, dtype=float) - low)
+
+
 def parse_design(text: str) -> np.ndarray:
     """'P0,A0,k2,c2' (as typed on a command line) -> design array, or DesignError."""
     parts = [p.strip() for p in text.split(',')]

@@ -17,7 +17,6 @@ import signal
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
 
@@ -96,10 +95,10 @@ def supervised(tmp_path):
 def test_heartbeats_go_on_through_paper_size_batches_beside_two_cpu_hogs(supervised) -> None:
     from lg_interfaces.srv import EvaluateDesigns
 
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER
+    from lg_ros.model import draw_designs
     run = supervised(DEFAULT_HANG)
     client = run.node.create_client(EvaluateDesigns, f'{NAMESPACE}/simulator/evaluate')
-    designs = np.random.default_rng(29).uniform(DESIGN_LOWER, DESIGN_UPPER, (BATCH, 4))
+    designs = draw_designs(BATCH, 29)
     started = time.monotonic()
     with cpu_hogs(2):
         response = run.call(client, EvaluateDesigns.Request(designs=designs.ravel().tolist(),

@@ -6,7 +6,7 @@ import numba
 import numpy as np
 import pytest
 
-from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER, GearParams, evaluate_designs
+from lg_ros.model import GearParams, draw_designs, evaluate_designs
 
 
 def test_batches_run_on_the_work_stealing_threading_layer(box_gear: GearParams) -> None:
@@ -20,7 +20,7 @@ def test_batches_run_on_the_work_stealing_threading_layer(box_gear: GearParams) 
 def test_a_drop_is_the_same_wherever_it_sits_in_its_batch(box_gear: GearParams, model: str,
                                                           tire: str) -> None:
     rng = np.random.default_rng(7)
-    designs = DESIGN_LOWER + rng.random((96, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
+    designs = draw_designs(96, rng)
     order = rng.permutation(len(designs))
     whole = evaluate_designs(box_gear, designs, model, tire)
     shuffled = evaluate_designs(box_gear, designs[order], model, tire)

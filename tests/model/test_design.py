@@ -6,7 +6,7 @@ import pytest
 
 from lg_ros.errors import DesignError
 from lg_ros.model import (DESIGN_LOWER, DESIGN_NAMES, DESIGN_UPPER, DESIGN_V0, PAPER_OPTIMUM,
-                          parse_design, validate_designs)
+                          draw_designs, parse_design, validate_designs)
 
 
 def test_table_3_box() -> None:
@@ -42,3 +42,19 @@ def test_parse_design_errors(text: str) -> None:
 
 def test_parse_design() -> None:
     assert parse_design(' 1.13e6, 5.17e-4,1.13e6 ,2.7e4').tolist() == PAPER_OPTIMUM.tolist()
+
+
+def test_drawn_designs_fill_their_box_and_a_seed_names_the_same_ones() -> None:
+    designs = draw_designs(2000, 3)
+    assert designs.shape == (2000, 4)
+    assert validate_designs(designs) == [''] * 2000
+    span = DESIGN_UPPER - DESIGN_LOWER   # each variable's whole range is drawn, not a corner
+    assert ((designs.min(axis=0) - DESIGN_LOWER) / span < 0.01).all()
+    assert ((DESIGN_UPPER - designs.max(axis=0)) / span < 0.01).all()
+    np.testing.assert_array_equal(draw_designs(2000, np.random.default_rng(3)), designs)
+    assert not np.array_equal(draw_designs(2000, 4), designs)
+    rng = np.random.default_rng(3)            # a Generator goes on where its last draw ended
+    np.testing.assert_array_equal(np.vstack([draw_designs(1000, rng), draw_designs(1000, rng)]),
+                                  designs)
+    lower, upper = [2e6, 6e-4, 2e6, 3e4], [3e6, 7e-4, 3e6, 4e4]
+    assert validate_designs(draw_designs(500, 3, lower, upper), lower, upper) == [''] * 500

@@ -7,7 +7,6 @@ import os
 import py_compile
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest

@@ -42,8 +42,8 @@ def evaluate(ros, client, designs, **fields):
 
 
 def random_designs(n: int, seed: int) -> np.ndarray:
-    from lg_ros.model import DESIGN_LOWER, DESIGN_UPPER
-    return np.random.default_rng(seed).uniform(DESIGN_LOWER, DESIGN_UPPER, (n, 4))
+    from lg_ros.model import draw_designs
+    return draw_designs(n, seed)
 
 
 @pytest.mark.parametrize('n', [1, 64, 1000])

@@ -12,7 +12,7 @@ import pytest
 
 from lg_ros.deferred import Deferred
 from lg_ros.errors import ConfigError
-from lg_ros.scm import PERIODIC, SINK, non_dominated, optimise
+from lg_ros.scm import PERIODIC, SINK, optimise
 from lg_ros.scm.checkpoint import read as read_checkpoint
 from lg_ros.scm.pareto import dominated_by
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from lg_ros.model import (DESIGN_LOWER, DESIGN_UPPER, DESIGN_V0, MODELS, PAPER_TIRE_MODELS,
-                          GearParams, evaluate_designs)
+from lg_ros.model import (DESIGN_V0, MODELS, PAPER_TIRE_MODELS, GearParams, draw_designs,
+                          evaluate_designs)
 from support.radau_reference import reference_batch, reference_drop
 
 # metric -> (tolerance, relative?): the acceptance of issue 2.
@@ -23,9 +23,8 @@ def random_designs(gear: GearParams, count: int, seed: int
                    ) -> list[tuple[str, GearParams, np.ndarray]]:
     """count designs drawn uniformly from the Table-3 box (V0 = 6.5e-3), seeded."""
     box = gear.replace(V0=DESIGN_V0)
-    rng = np.random.default_rng(seed)
-    draws = DESIGN_LOWER + rng.random((count, 4)) * (DESIGN_UPPER - DESIGN_LOWER)
-    return [(f'random{seed}-{i:02d}', box, row) for i, row in enumerate(draws)]
+    return [(f'random{seed}-{i:02d}', box, row)
+            for i, row in enumerate(draw_designs(count, seed))]
 
 
 def run_cases(designs: list[tuple[str, GearParams, np.ndarray]], processes: int = 2) -> list:
