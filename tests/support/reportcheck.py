@@ -126,7 +126,6 @@ def check_files(out: Path, cases: bool = False) -> None:
 def check_numbers(bag: Path, out: Path) -> None:
     tables = md_tables((out / 'report.md').read_text())
     msgs = decode(bag)
-    results = {m.drop_id: m for m in msgs['/landing_gear/drop_result']}
     pareto = msgs['/landing_gear/scm/pareto'][-1]
     progress = msgs['/landing_gear/scm/progress'][-1]
     F = np.array(pareto.objectives).reshape(pareto.n_points, 4)
