@@ -15,6 +15,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from typing import TextIO
 
 INTERRUPTED = 130
 
@@ -73,9 +74,13 @@ def _bounds(text: str | None) -> dict[str, tuple[float, float]]:
     return out
 
 
-def print_calibration(calibration, out=sys.stdout) -> None:
-    """The fitted values, their correlations, the residuals and the predictions."""
+def print_calibration(calibration, out: TextIO | None = None) -> None:
+    """The fitted values, their correlations, the residuals and the predictions, to out
+    (sys.stdout as it is at the call: a default bound at import would keep whatever stream
+    sys.stdout was then, a closed capture or an old redirect)."""
     import numpy as np
+
+    out = sys.stdout if out is None else out
 
     from lg_ros.model.gear_keys import unit_of
     from lg_ros.report.validation import _prediction_rows

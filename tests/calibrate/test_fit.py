@@ -87,3 +87,18 @@ def test_bad_requests_name_what_is_wrong(gear_file, made_up_tests) -> None:
     nothing = GearFile(gear_file.params)
     with pytest.raises(ConfigError, match='marks no unknown parameters'):
         calibrate(nothing, made_up_tests)
+
+
+def test_the_fit_prints_to_the_stdout_of_the_call_not_of_the_import(fitted, capsys) -> None:
+    """lg calibrate's table goes to sys.stdout as it is when printed: a module first imported
+    under another stream (a test's capture, a library user's redirect) must not keep it."""
+    import contextlib
+    import importlib
+    import io
+
+    import lg_ros.cli.calibrate
+    with contextlib.redirect_stdout(io.StringIO()) as stream_at_import:
+        module = importlib.reload(lg_ros.cli.calibrate)
+    stream_at_import.close()
+    module.print_calibration(fitted)
+    assert capsys.readouterr().out.startswith('calibrated on 1.2, 1.8 (two_mass model)')
