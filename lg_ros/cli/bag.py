@@ -1,4 +1,5 @@
-"""`lg bag repair <dir>`: make a bag whose recorder was killed readable again."""
+"""`lg bag info <dir>`: what a bag holds; `lg bag repair <dir>`: make a bag whose recorder was
+killed readable again."""
 from __future__ import annotations
 
 import argparse
@@ -17,6 +18,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     repair.add_argument('--force', action='store_true',
                         help='rewrite even a bag that looks intact')
     repair.set_defaults(run=run)
+    info = actions.add_parser(
+        'info', help="what a bag holds, as `ros2 bag info` prints it",
+        description='Files, size, time span and message count of a bag, and per topic its '
+                    'type, count and serialisation, from its metadata (no message is read).')
+    info.add_argument('bag', type=Path, help='rosbag2 directory, or the .mcap in it')
+    info.add_argument('--qos', action='store_true',
+                      help='also the QoS that each topic\'s publishers offered')
+    info.set_defaults(run=run_info)
+
+
+def run_info(args: argparse.Namespace) -> int:
+    from lg_ros.bagtools import summarise_bag
+
+    print('\n'.join(summarise_bag(args.bag).lines(qos=args.qos)))
+    return 0
 
 
 def run(args: argparse.Namespace) -> int:

@@ -71,9 +71,18 @@ def help_flags(*command: str) -> frozenset[str]:
     return frozenset(_FLAG.findall(done.stdout))
 
 
-def lg_subcommands() -> dict[str, tuple[str, ...]]:
-    from lg_ros.cli import SUBCOMMANDS
-    return {name: (name, 'repair') if name == 'bag' else (name,) for name in SUBCOMMANDS}
+def lg_subcommands() -> dict[str, frozenset[str]]:
+    """Each `lg` sub-command and the actions below it (`lg bag info`), from the parser."""
+    import argparse
+
+    from lg_ros.cli import build_parser
+
+    def actions(parser: argparse.ArgumentParser) -> frozenset[str]:
+        return frozenset(name for action in parser._actions
+                         if isinstance(action, argparse._SubParsersAction)
+                         for name in action.choices)
+    top = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return {name: actions(parser) for name, parser in top.choices.items()}
 
 
 def github_anchor(heading: str) -> str:
@@ -119,8 +128,14 @@ def test_every_lg_command_and_flag_named_exists(page):
         if words[0] not in subcommands:
             wrong.append(f'lg {words[0]}: no such command')
             continue
-        known = help_flags('lg', *subcommands[words[0]])
-        wrong += [f'lg {words[0]} {flag}' for flag in _flags(words) if flag not in known]
+        command = words[:1]
+        if subcommands[words[0]]:             # `lg bag info`: the action names its flags
+            if len(words) < 2 or words[1] not in subcommands[words[0]]:
+                wrong.append(f'lg {" ".join(words[:2])}: no such command')
+                continue
+            command = words[:2]
+        known = help_flags('lg', *command)
+        wrong += [f'lg {" ".join(command)} {flag}' for flag in _flags(words) if flag not in known]
     assert not wrong, f'{page.name}: {wrong}'
 
 
