@@ -91,9 +91,9 @@ def summarise_bag(path: Path | str) -> BagSummary:
         path = path.parent
     if not path.is_dir():
         raise BagInfoError(f'{path}: no such bag directory')
-    damage = bag_needs_repair(path)
-    if damage == 'no .mcap file':
+    if not any(path.glob('*.mcap')):
         raise BagInfoError(f'{path}: not a rosbag2 MCAP bag (no .mcap file)')
+    damage = bag_needs_repair(path)
     if damage:
         raise BagInfoError(f'{path}: {damage}; `lg bag repair {path}` makes it readable')
     try:
