@@ -33,10 +33,6 @@ from lg_ros.model import draw_designs, evaluate_designs, load_gear_params
 from lg_ros.paths import ensure_ament_prefix
 
 
-def designs(n: int, seed: int = 6) -> np.ndarray:
-    return draw_designs(n, seed)
-
-
 def measure(count: int, batch: np.ndarray, repeats: int, domain: int, log_dir: Path,
             params, numba_threads: int | None) -> float:
     """Best-of-`repeats` designs/s of `batch` over `count` simulator processes."""
@@ -94,7 +90,7 @@ def main() -> int:
                              'default, all cores)')
     args = parser.parse_args()
     ensure_ament_prefix()
-    batch = designs(args.designs)
+    batch = draw_designs(args.designs, 6)
 
     params = load_gear_params()
     evaluate_designs(params, batch[:2])  # compile / load numba's cache

@@ -15,10 +15,10 @@ __all__ = [
     'BagSummary',
     'RepairReport',
     'Salvage',
+    'TopicSummary',
     'bag_needs_repair',
     'flush_writer',
     'repair_bag',
     'salvage_records',
     'summarise_bag',
-    'TopicSummary',
 ]

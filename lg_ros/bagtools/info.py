@@ -52,7 +52,7 @@ class BagSummary:
 
     @property
     def duration_ns(self) -> int:
-        return self.end_ns - self.start_ns if self.message_count else 0
+        return self.end_ns - self.start_ns
 
     def lines(self, qos: bool = False) -> list[str]:
         """ros2 bag info's layout; with qos, each topic's offered QoS on lines of its own."""
@@ -91,20 +91,20 @@ def summarise_bag(path: Path | str) -> BagSummary:
         path = path.parent
     if not path.is_dir():
         raise BagInfoError(f'{path}: no such bag directory')
-    if not any(path.glob('*.mcap')):
+    files = tuple(sorted(p.name for p in path.glob('*.mcap')))
+    if not files:
         raise BagInfoError(f'{path}: not a rosbag2 MCAP bag (no .mcap file)')
     damage = bag_needs_repair(path)
     if damage:
         raise BagInfoError(f'{path}: {damage}; `lg bag repair {path}` makes it readable')
     try:
         with Reader(path) as reader:
-            return _summary(path, reader)
+            return _summary(path, files, reader)
     except ReaderError as exc:
         raise BagInfoError(f'{path}: {exc}') from None
 
 
-def _summary(path: Path, reader: Reader) -> BagSummary:
-    files = tuple(sorted(p.name for p in path.glob('*.mcap')))
+def _summary(path: Path, files: tuple[str, ...], reader: Reader) -> BagSummary:
     topics = tuple(sorted(
         (TopicSummary(c.topic, c.msgtype, c.msgcount, c.ext.serialization_format,
                       tuple(_qos_text(q) for q in c.ext.offered_qos_profiles))
