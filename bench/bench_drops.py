@@ -95,15 +95,16 @@ def _within_guard(loose, tight) -> bool:
     return True
 
 
-def careful_user_anchor(jobs, tight) -> tuple[float, np.ndarray]:
-    """(rtol, CPU seconds per drop) of scipy Radau at the loosest ANCHOR_RTOLS that holds the
-    guard on every job against the tight reference results; (nan, tight CPU) if none does."""
+def careful_user_anchor(jobs, tight) -> tuple[float, list]:
+    """(rtol, the drops' reference results) of scipy Radau at the loosest ANCHOR_RTOLS that
+    holds the guard on every job against the tight reference results; (nan, tight) if none
+    does."""
     from support.radau_reference import reference_batch
     for rtol in ANCHOR_RTOLS:
         loose = reference_batch(jobs, rtol=rtol, processes=2)
         if all(_within_guard(a, b) for a, b in zip(loose, tight)):
-            return rtol, np.array([r.cpu_seconds for r in loose])
-    return float('nan'), np.array([r.cpu_seconds for r in tight])
+            return rtol, loose
+    return float('nan'), tight
 
 
 def _batch_wall(params, designs, model, tire) -> float:
@@ -135,19 +136,44 @@ def _run(params, designs, model, tire, repeat):
 
 
 def _worst_error(ev, refs) -> tuple[float, str]:
+    """The largest relative error of the batch's first drops against the references, and
+    what it is in."""
+    ours = [{**{k: ev.metrics[k][i] for k in ('peak_tire_force', 'max_stroke', 'efficiency',
+                                              'settling_time')},
+             'F1': ev.objectives[i, 0], 'F3': ev.objectives[i, 2]} if ev.ok[i] else None
+            for i in range(len(refs))]
+    return _worst_relative(ours, refs)
+
+
+def _worst_relative(values, refs) -> tuple[float, str]:
+    """The largest relative error of values (a dict per drop, None where it failed) against
+    the references' (support.accuracy_cases.reference_values), and what it is in."""
     from support.accuracy_cases import TOLERANCES, reference_values
     worst = (0.0, '')
-    for i, ref in enumerate(refs):
-        if not (ref.ok and ev.ok[i]):
+    for ours, ref in zip(values, refs):
+        if ours is None or not ref.ok:
             continue
         theirs = reference_values(ref)
-        ours = {**{k: ev.metrics[k][i] for k in ('peak_tire_force', 'max_stroke',
-                                                 'efficiency', 'settling_time')},
-                'F1': ev.objectives[i, 0], 'F3': ev.objectives[i, 2]}
         for key, (_, relative) in TOLERANCES.items():
             if relative:
                 worst = max(worst, (abs(ours[key] / theirs[key] - 1), key))
     return worst
+
+
+def as_accurate_radau(jobs, tight, error: float, start: float) -> tuple[float, list, float]:
+    """(rtol, results, worst error) of scipy Radau at the loosest ANCHOR_RTOLS, from start
+    on, whose worst relative error against the tight references is at most `error`; the
+    tightest tried if none is."""
+    from support.accuracy_cases import reference_values
+    from support.radau_reference import reference_batch
+    rtols = [r for r in ANCHOR_RTOLS if r <= start] or [ANCHOR_RTOLS[-1]]
+    for rtol in rtols:
+        loose = reference_batch(jobs, rtol=rtol, processes=2)
+        worst = _worst_relative([reference_values(r) if r.ok else None for r in loose],
+                                tight)[0]
+        if worst <= error:
+            break
+    return rtol, loose, worst
 
 
 def main() -> None:
@@ -200,7 +226,8 @@ def main() -> None:
         ref_wall = ref_walls.sum() / 2 / len(refs)        # 2 processes ran side by side
         err, key = _worst_error(ev, refs)
         jobs = [(params, d, model, tire) for d in designs[:args.reference]]
-        anchor_rtol, anchor_cpu = careful_user_anchor(jobs, refs)
+        anchor_rtol, anchor = careful_user_anchor(jobs, refs)
+        anchor_cpu = np.array([r.cpu_seconds for r in anchor])
         anchor_load = load_tag()
         print(f'\n{model} + {tire}: {int((~ok).sum())} of {count} drops failed (bottomed etc.)')
         print(f'  drops/s                     {count / wall:10.0f}          {load}  (median of '
@@ -230,6 +257,17 @@ def main() -> None:
               f'on these {len(refs)} drops {anchor_load}')
         print(f'  ratio to the careful user   {anchor_cpu.mean() / (cpu / count):10.0f}x '
               f'        (CPU per drop)')
+        # Radau IIA is of order 5: its steps beside ours on the same drops, at the guard and
+        # at our own accuracy, say what a higher-order step could save (issue 27's lever 2).
+        ours_steps = steps[:len(refs)].mean()
+        print(f'  steps, careful user          {np.mean([r.steps for r in anchor]):9.0f} per drop'
+              f' (Radau IIA: order 5, 3 stages a step); this integrator {ours_steps:.0f} on the'
+              f' same {len(refs)} drops')
+        if np.isfinite(anchor_rtol):
+            rtol, same, same_err = as_accurate_radau(jobs, refs, err, anchor_rtol)
+            print(f'  steps, Radau as accurate     {np.mean([r.steps for r in same]):9.0f} per drop'
+                  f' at rtol {rtol:.0e} (worst error {same_err * 100:.3f} %, this integrator\'s'
+                  f' {err * 100:.3f} %)')
         print(f'  worst error vs reference    {err * 100:10.3f} %  ({key}, on its '
               f'{len(refs)} designs)')
     # The general gear against the paper gear's first case batch for batch, alternately:
