@@ -2,20 +2,14 @@
 per function from perf report's lines."""
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / 'bench' / 'profile_drops.py'
+from support import bench_script
 
 
 @pytest.fixture(scope='module')
 def profile_drops():
-    spec = importlib.util.spec_from_file_location('profile_drops', SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return bench_script('profile_drops')
 
 
 def test_numba_names_are_unmangled_to_the_python_path(profile_drops):

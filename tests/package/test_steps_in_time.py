@@ -1,21 +1,15 @@
 """bench/steps_in_time.py: its first passes are the batch's drops, cut at any end time."""
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / 'bench' / 'steps_in_time.py'
+from support import bench_script
 
 
 @pytest.fixture(scope='module')
 def steps_in_time():
-    spec = importlib.util.spec_from_file_location('steps_in_time', SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return bench_script('steps_in_time')
 
 
 @pytest.mark.parametrize('model, tire', [('flexible', 'hybrid'), ('two_mass', 'linear')])

@@ -15,3 +15,12 @@ REPO = TESTS.parent
 def child_pythonpath(base: str | None = None) -> str:
     """PYTHONPATH for a child process: the source tree, then tests/ (for `support.*`)."""
     return os.pathsep.join(filter(None, [str(REPO), str(TESTS), base]))
+
+
+def bench_script(name: str):
+    """bench/<name>.py imported as a module (bench/ is not a package)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(name, REPO / 'bench' / f'{name}.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
