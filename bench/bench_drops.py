@@ -258,7 +258,7 @@ def main() -> None:
         print(f'  ratio to the careful user   {anchor_cpu.mean() / (cpu / count):10.0f}x '
               f'        (CPU per drop)')
         # Radau IIA is of order 5: its steps beside ours on the same drops, at the guard and
-        # at our own accuracy, say what a higher-order step could save (issue 27's lever 2).
+        # at our own accuracy, say how many steps a higher-order step could save.
         ours_steps = steps[:len(refs)].mean()
         print(f'  steps, careful user          {np.mean([r.steps for r in anchor]):9.0f} per drop'
               f' (Radau IIA: order 5, 3 stages a step); this integrator {ours_steps:.0f} on the'

@@ -6,9 +6,9 @@ integrated to a series of end times T; its accepted steps up to T are the steps 
 full drop up to T (only its last step is cut to land on T). The table gives the mean steps
 before each T and the share of drops already settled (t_b <= T).
 
-The last lines bound issue 27's first lever, the early stop: no stop can come before t_b,
+The last lines bound what stopping a drop early could give: no stop can come before t_b,
 since t_b is the last time u0 leaves its band. Stopping every drop at its own t_b (or a
-margin after it) with the steps it took until then is what the lever could give at most,
+margin after it) with the steps it took until then is the most an early stop could give,
 before the cost of proving that the stop is safe. The refinements (drops integrated again
 for t_b) are counted apart: a stopped drop would stop in them too.
 
