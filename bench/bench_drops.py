@@ -10,6 +10,10 @@ figures are the medians: one run of 512 drops takes about 0.2 s, so a moment's l
 it by a quarter, while each reference drop takes seconds. Every figure carries the load
 average (1 min) read when it was measured: other processes on this machine slow all of them.
 
+Beside this integrator's steps on the reference designs it prints Radau's (order 5) at the
+careful user's rtol and at the loosest rtol as accurate as this integrator: how many
+steps a higher-order step could save.
+
     .venv/bin/python bench/bench_drops.py [--designs 512] [--reference 8] [--seed 0]
                                           [--repeat 5]
 """
@@ -160,20 +164,24 @@ def _worst_relative(values, refs) -> tuple[float, str]:
     return worst
 
 
-def as_accurate_radau(jobs, tight, error: float, start: float) -> tuple[float, list, float]:
-    """(rtol, results, worst error) of scipy Radau at the loosest ANCHOR_RTOLS, from start
-    on, whose worst relative error against the tight references is at most `error`; the
-    tightest tried if none is."""
+def as_accurate_radau(jobs, tight, error: float, rtol: float,
+                      results: list) -> tuple[float, list, float]:
+    """(rtol, results, worst error) of scipy Radau at the loosest ANCHOR_RTOLS, from the
+    given rtol and its results on, whose worst relative error against the tight references
+    is at most `error`; the tightest if none is."""
     from support.accuracy_cases import reference_values
     from support.radau_reference import reference_batch
-    rtols = [r for r in ANCHOR_RTOLS if r <= start] or [ANCHOR_RTOLS[-1]]
-    for rtol in rtols:
-        loose = reference_batch(jobs, rtol=rtol, processes=2)
-        worst = _worst_relative([reference_values(r) if r.ok else None for r in loose],
-                                tight)[0]
-        if worst <= error:
+
+    def worst(found):
+        return _worst_relative([reference_values(r) if r.ok else None for r in found],
+                               tight)[0]
+    found = worst(results)
+    for tighter in (r for r in ANCHOR_RTOLS if r < rtol):
+        if found <= error:
             break
-    return rtol, loose, worst
+        rtol, results = tighter, reference_batch(jobs, rtol=tighter, processes=2)
+        found = worst(results)
+    return rtol, results, found
 
 
 def main() -> None:
@@ -264,7 +272,7 @@ def main() -> None:
               f' (Radau IIA: order 5, 3 stages a step); this integrator {ours_steps:.0f} on the'
               f' same {len(refs)} drops')
         if np.isfinite(anchor_rtol):
-            rtol, same, same_err = as_accurate_radau(jobs, refs, err, anchor_rtol)
+            rtol, same, same_err = as_accurate_radau(jobs, refs, err, anchor_rtol, anchor)
             print(f'  steps, Radau as accurate     {np.mean([r.steps for r in same]):9.0f} per drop'
                   f' at rtol {rtol:.0e} (worst error {same_err * 100:.3f} %, this integrator\'s'
                   f' {err * 100:.3f} %)')
