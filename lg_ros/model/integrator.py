@@ -335,8 +335,13 @@ def _touchdown(x, hs, gear, u_init, p, tire_model, general):
     hs; returns the Motion at t = 0 (its u0'' is _start_accumulators')."""
     modal, to_modal = gear[G_MODAL], gear[G_TO_MODAL]
     n = modal.shape[1]
-    x[X_Q] = to_modal @ u_init
-    x[X_QD] = to_modal @ np.full(n, p[I_SINK])
+    for i in range(n):   # q = Phi^T M u in index order: numba's @ would call BLAS
+        q = qd = 0.0
+        for j in range(n):
+            q += to_modal[i, j] * u_init[j]
+            qd += to_modal[i, j] * p[I_SINK]
+        x[X_Q, i] = q
+        x[X_QD, i] = qd
     x[X_QDD] = 0.0
     s, sd, d, dd, u0, v0, _, _ = _observe(modal, x, X_Q)
     hs[HS_STRUT] = strut_regime(s, sd, p)

@@ -16,6 +16,7 @@ import scipy.interpolate
 from lg_ros.model import bathe
 from lg_ros.model import integrator as core
 from lg_ros.model import laws
+from lg_ros.model.fixed_linalg import matmul
 from lg_ros.model.params import GearParams
 from lg_ros.model.structure import Structure, build_structure, modal_form
 
@@ -148,8 +149,8 @@ def compiled_gear(p: GearParams, model: str, steps: np.ndarray) -> CompiledGear:
     modal[bathe.MODE_STROKE] = form.coupling[:, 0]
     modal[bathe.MODE_DEFLECTION] = form.coupling[:, 1]
     modal[bathe.MODE_FUSELAGE] = form.shapes[0]
-    modal[bathe.MODE_STRESS_U] = form.shapes.T @ st.stress1_u
-    modal[bathe.MODE_STRESS_A] = form.shapes.T @ st.stress1_a
+    modal[bathe.MODE_STRESS_U] = matmul(form.shapes.T, st.stress1_u)
+    modal[bathe.MODE_STRESS_A] = matmul(form.shapes.T, st.stress1_a)
     gear = (modal, np.ascontiguousarray(form.shapes), np.ascontiguousarray(form.to_modal),
             np.array([st.stress1_g[0], st.stress1_g[1], st.stress1_0]),
             core.ladder_coefficients(modal, steps), steps, law_tables(p))

@@ -10,8 +10,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
+from lg_ros.model.fixed_linalg import eigh, matmul
 from lg_ros.model.params import GearParams
 
 MODELS: tuple[str, str] = ('flexible', 'two_mass')
@@ -23,16 +23,10 @@ ELEMENT_STIFFNESS = np.array([[148, -189, 54, -13], [-189, 432, -297, 54],
                               [54, -297, 432, -189], [-13, 54, -189, 148]], dtype=float) / 40.0
 
 
-def _shape_derivative_at_nodes() -> np.ndarray:
-    """D[i, j] = dN_j/dxi at node i of the cubic element (xi = z/l in [0, 1])."""
-    nodes = np.array([0.0, 1 / 3, 2 / 3, 1.0])
-    vander = np.vander(nodes, 4, increasing=True)           # N_j(xi) = sum_k c[k, j] xi^k
-    coeffs = np.linalg.inv(vander)
-    dvander = np.array([[k * x ** (k - 1) if k else 0.0 for k in range(4)] for x in nodes])
-    return dvander @ coeffs
-
-
-NODE_STRAIN = _shape_derivative_at_nodes()
+# D[i, j] = dN_j/dxi at node i of the cubic Lagrange element on the nodes xi = 0, 1/3, 2/3,
+# 1 (xi = z/l): exact in binary, so no solve is needed for it.
+NODE_STRAIN = np.array([[-5.5, 9.0, -4.5, 1.0], [-1.0, -1.5, 3.0, -0.5],
+                        [0.5, -3.0, 1.5, 1.0], [-1.0, 4.5, -9.0, 5.5]])
 
 
 @dataclass(frozen=True)
@@ -119,7 +113,8 @@ class ModalForm:
 
 
 def modal_form(st: Structure, rtol: float = 1e-9) -> ModalForm:
-    """The modes that diagonalise M, C and K together (C must be classical, e.g. Rayleigh).
+    """The modes that diagonalise M, C and K together (C must be classical, e.g. Rayleigh),
+    in lg_ros.model.fixed_linalg's fixed order of operations: the same bits under any BLAS.
 
     The eigenvectors are those of K + C * (|K| / |C|) / pi: any combination shares the modes
     of a classically damped structure, and a generic one splits frequencies that K alone
@@ -127,16 +122,17 @@ def modal_form(st: Structure, rtol: float = 1e-9) -> ModalForm:
     """
     k_norm, c_norm = np.abs(st.stiffness).max(), np.abs(st.damping).max()
     combined = st.stiffness + (st.damping * (k_norm / c_norm / np.pi) if c_norm > 0 else 0.0)
-    _, shapes = scipy.linalg.eigh(combined, st.mass)
-    damping = shapes.T @ st.damping @ shapes
-    stiffness = shapes.T @ st.stiffness @ shapes
+    _, shapes = eigh(combined, st.mass)
+    damping = matmul(matmul(shapes.T, st.damping), shapes)
+    stiffness = matmul(matmul(shapes.T, st.stiffness), shapes)
     for name, matrix, scale in (('damping', damping, c_norm), ('stiffness', stiffness, k_norm)):
         off = matrix - np.diag(np.diag(matrix))
         if np.abs(off).max() > rtol * max(scale, 1e-300) * st.n:
             raise ValueError(f'the {st.model} structure is not classically damped: its modes '
                              f'do not diagonalise the {name} matrix')
-    return ModalForm(shapes, shapes.T @ st.mass, np.diag(damping).copy(),
-                     np.diag(stiffness).copy(), shapes.T @ st.gravity, shapes.T @ st.coupling)
+    return ModalForm(shapes, matmul(shapes.T, st.mass), np.diag(damping).copy(),
+                     np.diag(stiffness).copy(), matmul(shapes.T, st.gravity),
+                     matmul(shapes.T, st.coupling))
 
 
 def build_structure(p: GearParams, model: str) -> Structure:
@@ -166,8 +162,8 @@ def rod_stresses(p: GearParams, model: str, u: np.ndarray, a: np.ndarray,
     u = np.atleast_2d(u)
     if model == 'flexible':
         nodal = np.empty((u.shape[0], 8))
-        nodal[:, :4] = -p.E_rod / p.l1 * (u[:, :4] @ NODE_STRAIN.T)
-        nodal[:, 4:] = -p.E_rod / p.l2 * (u[:, 4:] @ NODE_STRAIN.T)
+        nodal[:, :4] = -p.E_rod / p.l1 * matmul(u[:, :4], NODE_STRAIN.T)
+        nodal[:, 4:] = -p.E_rod / p.l2 * matmul(u[:, 4:], NODE_STRAIN.T)
         avg1 = p.E_rod * (u[:, 0] - u[:, 3]) / p.l1
         avg2 = p.E_rod * (u[:, 4] - u[:, 7]) / p.l2
         return nodal, avg1, avg2
