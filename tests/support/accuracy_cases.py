@@ -27,11 +27,18 @@ def random_designs(gear: GearParams, count: int, seed: int
             for i, row in enumerate(draw_designs(count, seed))]
 
 
-def run_cases(designs: list[tuple[str, GearParams, np.ndarray]], processes: int = 2) -> list:
-    """(name, model, tire, params, design, ours, ok, error, reference) for every design,
-    model and tire law; ours holds the compared metrics of evaluate_designs."""
+def references(designs: list[tuple[str, GearParams, np.ndarray]], processes: int = 2) -> list:
+    """The Radau reference of every design, model and tire law, in run_cases' order."""
     jobs = [(p, d, m, t) for _, p, d in designs for m in MODELS for t in PAPER_TIRE_MODELS]
-    refs = iter(reference_batch(jobs, rtol=REFERENCE_RTOL, processes=processes))
+    return reference_batch(jobs, rtol=REFERENCE_RTOL, processes=processes)
+
+
+def run_cases(designs: list[tuple[str, GearParams, np.ndarray]], processes: int = 2,
+              refs: list | None = None) -> list:
+    """(name, model, tire, params, design, ours, ok, error, reference) for every design,
+    model and tire law; ours holds the compared metrics of evaluate_designs. refs: the
+    designs' references(), where they were run already."""
+    refs = iter(references(designs, processes) if refs is None else refs)
     ours = {}
     for model in MODELS:
         for tire in PAPER_TIRE_MODELS:
@@ -75,15 +82,15 @@ def settling_is_knife_edge(params, design, model, tire, tolerance) -> bool:
     return False
 
 
-def compare(designs, processes: int = 2, record=None):
+def compare(designs, processes: int = 2, record=None, refs: list | None = None):
     """Run and compare every case. Returns (worst {metric: (error, case)}, failures,
     reference wall seconds per drop). A failure is an error beyond the acceptance
     tolerance or the regression guard (t_b only where it is not knife-edge), or a drop
-    that fails on one side only."""
+    that fails on one side only. refs: as run_cases'."""
     worst: dict[str, tuple[float, str]] = {}
     failures, times = [], []
     for name, model, tire, params, design, ours, ok, error, ref in run_cases(designs,
-                                                                          processes):
+                                                                          processes, refs):
         times.append(ref.wall_seconds)
         case = f'{name} {model} {tire}'
         if ok != ref.ok:
