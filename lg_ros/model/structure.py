@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lg_ros.model.fixed_linalg import eigh, matmul
+from lg_ros.fixed_linalg import eigh, matmul
 from lg_ros.model.params import GearParams
 
 MODELS: tuple[str, str] = ('flexible', 'two_mass')
@@ -114,7 +114,7 @@ class ModalForm:
 
 def modal_form(st: Structure, rtol: float = 1e-9) -> ModalForm:
     """The modes that diagonalise M, C and K together (C must be classical, e.g. Rayleigh),
-    in lg_ros.model.fixed_linalg's fixed order of operations: the same bits under any BLAS.
+    in lg_ros.fixed_linalg's fixed order of operations: the same bits under any BLAS.
 
     The eigenvectors are those of K + C * (|K| / |C|) / pi: any combination shares the modes
     of a classically damped structure, and a generic one splits frequencies that K alone

@@ -14,6 +14,8 @@ from itertools import combinations
 
 import numpy as np
 
+from lg_ros.fixed_linalg import matmul, solve
+
 _FEASIBILITY_TOL = 1e-10
 
 
@@ -34,7 +36,7 @@ def pareto_descent(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if J.ndim != 3:
         raise ValueError(f'J must be (m, N) or (B, m, N), got shape {J.shape}')
     B, m, _ = J.shape
-    G = J @ J.transpose(0, 2, 1)  # (B, m, m) Gram matrix of the gradients
+    G = matmul(J, J.transpose(0, 2, 1))  # (B, m, m) Gram matrix of the gradients
     best_value = np.full(B, np.inf)
     best_lam = np.zeros((B, m))
     scale = np.maximum(np.einsum('bii->b', G), np.finfo(float).tiny)  # for relative tolerances
@@ -51,11 +53,12 @@ def pareto_descent(J: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             kkt[:, k, :k] = 1.0
             rhs = np.zeros((B, k + 1))
             rhs[:, k] = 1.0
-            # pinv copes with affinely dependent gradients (singular G_S); residual checked below
-            sol = np.einsum('bij,bj->bi', np.linalg.pinv(kkt), rhs)
+            # Affinely dependent gradients make G_S singular: the solve is then non-finite
+            # and the support is dropped, since a smaller one reaches the same minimum.
+            sol = solve(kkt, rhs)
             lam_s = sol[:, :k]
             residual = np.abs(np.einsum('bij,bj->bi', kkt, sol) - rhs).max(axis=1)
-            bad = (residual > 1e-8) | (lam_s.min(axis=1) < -_FEASIBILITY_TOL)
+            bad = ~(residual <= 1e-8) | ~(lam_s.min(axis=1) >= -_FEASIBILITY_TOL)
             lam_s = np.clip(lam_s, 0.0, None)
             lam_s /= np.maximum(lam_s.sum(axis=1, keepdims=True), np.finfo(float).tiny)
         lam = np.zeros((B, m))

@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lg_ros.fixed_linalg import matmul
 from lg_ros.scm.cells import SINK, CellGrid
 from lg_ros.scm.descent import projected_descent
 
@@ -153,7 +154,7 @@ def map_cells(grid: CellGrid, cells: np.ndarray, evaluate, lower: np.ndarray,
     f_centre = np.where(ok0[:, None], F0, np.nan)
     return CellMap(cells=cells, image=image, f_centre=f_centre, ok_centre=ok0,
                    v_norm=np.where(ok_j, v_norm, np.nan), step=accepted,
-                   spread=0.5 * np.abs(J) @ grid.h)
+                   spread=0.5 * matmul(np.abs(J), grid.h))
 
 
 def _with_violation(evaluate, constrained: bool):

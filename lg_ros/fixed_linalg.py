@@ -1,12 +1,13 @@
-"""The structure's dense linear algebra in a fixed order of operations.
+"""Small dense linear algebra in a fixed order of operations.
 
-numpy's products and scipy's eigensolvers call BLAS and LAPACK, whose kernels are chosen at
-load time by the CPU and the environment (OpenBLAS reads OPENBLAS_CORETYPE), and kernels sum
-in different orders. A gear's modes would then differ in their last bits between two
-processes on one machine, and so would its drops: enough to move an SCM run's decision at
-a cell edge. Here every sum runs in index order over numpy's elementwise operations, each
-one IEEE-rounded, so the same inputs give the same bits under any kernel. The matrices are
-the structure's few degrees of freedom (at most 8), so the cost is negligible.
+numpy's products and numpy's and scipy's solvers call BLAS and LAPACK, whose kernels are
+chosen at load time by the CPU and the environment (OpenBLAS reads OPENBLAS_CORETYPE), and
+kernels sum in different orders. A gear's modes, and SCM's descent directions, would then
+differ in their last bits between two processes on one machine: enough to move a drop's
+peaks and an SCM run's decision at a cell edge. Here every sum runs in index order over
+numpy's elementwise operations, each one IEEE-rounded, so the same inputs give the same
+bits under any kernel. The matrices are a structure's few degrees of freedom or the KKT
+systems of a few objectives, so the cost is negligible.
 """
 from __future__ import annotations
 
@@ -20,11 +21,12 @@ JACOBI_FLOOR = 1e-19        # and so is one this small against the largest entry
 
 
 class EigenError(ArithmeticError):
-    """The Jacobi iteration did not converge, or M is not positive definite."""
+    """eigh's Jacobi iteration did not converge, or its m is not positive definite."""
 
 
 def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a @ b (b a matrix or a vector), each entry summed over k in index order."""
+    """a @ b, each entry summed over k in index order; b a vector (..., k) or a matrix
+    (..., k, p), a (..., n, k), both with broadcast leading axes as numpy's matmul."""
     a = np.asarray(a, dtype=float)
     b = np.asarray(b, dtype=float)
     if b.ndim == 1:
@@ -32,10 +34,34 @@ def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         for k in range(1, b.shape[0]):
             out = out + a[..., k] * b[k]
         return out
-    out = a[..., :, 0, None] * b[0]
-    for k in range(1, b.shape[0]):
-        out = out + a[..., :, k, None] * b[k]
+    out = a[..., :, 0, None] * b[..., None, 0, :]
+    for k in range(1, b.shape[-2]):
+        out = out + a[..., :, k, None] * b[..., None, k, :]
     return out
+
+
+def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with a x = b for a stack of square systems a (B, n, n) and right-hand sides
+    b (B, n): Gaussian elimination with partial pivoting, in index order. A singular system
+    gives non-finite entries in its row of x (no warning); the caller checks the residual."""
+    a = np.array(a, dtype=float)
+    x = np.array(b, dtype=float)
+    batch, n = np.arange(a.shape[0]), a.shape[-1]
+    with np.errstate(divide='ignore', invalid='ignore', over='ignore'):
+        for j in range(n):
+            pivot = j + np.argmax(np.abs(a[:, j:, j]), axis=1)
+            a[batch, j], a[batch, pivot] = a[batch, pivot], a[batch, j].copy()
+            x[batch, j], x[batch, pivot] = x[batch, pivot], x[batch, j].copy()
+            for i in range(j + 1, n):
+                factor = a[:, i, j] / a[:, j, j]
+                a[:, i, j:] = a[:, i, j:] - factor[:, None] * a[:, j, j:]
+                x[:, i] = x[:, i] - factor * x[:, j]
+        for j in range(n - 1, -1, -1):
+            entry = x[:, j]
+            for k in range(j + 1, n):
+                entry = entry - a[:, j, k] * x[:, k]
+            x[:, j] = entry / a[:, j, j]
+    return x
 
 
 def _cholesky(m: np.ndarray) -> np.ndarray:
