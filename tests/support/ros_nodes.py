@@ -41,8 +41,25 @@ class RosClient:
         self.node = rclpy.create_node(f'lg_test_{os.getpid()}', context=self.context)
         self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
         self.executor.add_node(self.node)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
+        self.stopping = False
+        self.destroyed_mid_take: list[Exception] = []
+        self.thread = threading.Thread(target=self._spin, daemon=True)
         self.thread.start()
+
+    def _spin(self) -> None:
+        """executor.spin, carried on past an entity that a test destroyed while the executor
+        was taking from it: rclpy raises RCLError ("action server pointer is invalid") for
+        it in this thread, and a dead spin thread would leave every later test of the
+        session without answers."""
+        from rclpy.executors import ExternalShutdownException, ShutdownException
+        from rclpy.impl.implementation_singleton import rclpy_implementation
+        while self.context.ok() and not self.stopping:
+            try:
+                self.executor.spin_once(timeout_sec=0.1)
+            except (ShutdownException, ExternalShutdownException):
+                return
+            except rclpy_implementation.RCLError as exc:
+                self.destroyed_mid_take.append(exc)
 
     def client(self, srv_type, name: str, timeout: float = 60.0):
         client = self.node.create_client(srv_type, name)
@@ -70,6 +87,7 @@ class RosClient:
 
     def close(self) -> None:
         import rclpy
+        self.stopping = True
         self.executor.shutdown()
         self.thread.join(timeout=10)
         self.node.destroy_node()
