@@ -142,11 +142,9 @@ def _run(params, designs, model, tire, repeat):
 def _worst_error(ev, refs) -> tuple[float, str]:
     """The largest relative error of the batch's first drops against the references, and
     what it is in."""
-    ours = [{**{k: ev.metrics[k][i] for k in ('peak_tire_force', 'max_stroke', 'efficiency',
-                                              'settling_time')},
-             'F1': ev.objectives[i, 0], 'F3': ev.objectives[i, 2]} if ev.ok[i] else None
-            for i in range(len(refs))]
-    return _worst_relative(ours, refs)
+    from support.accuracy_cases import compared_values
+    return _worst_relative([compared_values(ev, i) if ev.ok[i] else None
+                            for i in range(len(refs))], refs)
 
 
 def _worst_relative(values, refs) -> tuple[float, str]:

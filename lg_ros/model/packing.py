@@ -13,10 +13,10 @@ from typing import Any
 import numpy as np
 import scipy.interpolate
 
+from lg_ros.fixed_linalg import matmul
 from lg_ros.model import bathe
 from lg_ros.model import integrator as core
 from lg_ros.model import laws
-from lg_ros.fixed_linalg import matmul
 from lg_ros.model.params import GearParams
 from lg_ros.model.structure import Structure, build_structure, modal_form
 

@@ -47,7 +47,8 @@ def run_cases(designs: list[tuple[str, GearParams, np.ndarray]], processes: int 
                 ev = evaluate_designs(params, np.array([designs[i][2] for i in rows]),
                                       model, tire)
                 for j, i in enumerate(rows):
-                    ours[i, model, tire] = (_values(ev, j), bool(ev.ok[j]), ev.errors[j])
+                    ours[i, model, tire] = (compared_values(ev, j), bool(ev.ok[j]),
+                                            ev.errors[j])
     out = []
     for i, (name, params, design) in enumerate(designs):
         for model in MODELS:
@@ -57,7 +58,8 @@ def run_cases(designs: list[tuple[str, GearParams, np.ndarray]], processes: int 
     return out
 
 
-def _values(ev, i) -> dict[str, float]:
+def compared_values(ev, i) -> dict[str, float]:
+    """The metrics compared with the reference, of drop i of an Evaluation."""
     return {**{k: ev.metrics[k][i] for k in ('peak_tire_force', 'max_stroke', 'efficiency',
                                              'settling_time')},
             'F1': ev.objectives[i, 0], 'F3': ev.objectives[i, 2]}
@@ -144,7 +146,8 @@ def compare_gears(cases: list[tuple[str, GearParams, str, str]], processes: int 
         if not (ev.ok[0] and ref.ok):
             failures.append(f'{case}: ours {ev.errors[0] or "ok"}, reference {ref.error or "ok"}')
             continue
-        ours = {**_values(ev, 0), 'peak_hub_acceleration': ev.metrics['peak_hub_acceleration'][0],
+        ours = {**compared_values(ev, 0),
+                'peak_hub_acceleration': ev.metrics['peak_hub_acceleration'][0],
                 'peak_air_pressure': float(drop.air_pressure.max()),
                 'peak_oil_pressure': float(drop.oil_pressure.max()),
                 **{k: ev.metrics[k][0] for k in ('lift_zero_time', 'lift_return_time',
